@@ -1,0 +1,47 @@
+//! Errors of the engine. Every user-facing failure is one of these; the engine never panics on
+//! bad input.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum Error {
+    /// A configuration value is outside its allowed range; `key` is the config key.
+    #[error("{key}: {msg}")]
+    Config { key: String, msg: String },
+    /// A field went non-finite or ran away during integration.
+    #[error(
+        "numerical blow-up at t = {t} (step {step}) in droplet {droplet}: {what}; likely cause: {hint}"
+    )]
+    Blowup {
+        t: f64,
+        step: u64,
+        droplet: usize,
+        what: String,
+        hint: String,
+    },
+    /// A droplet's body reached the edge of its co-moving subdomain.
+    #[error(
+        "droplet {droplet} reached the edge of its {l_sub}-site subdomain at t = {t} (step {step}); \
+         increase L_sub or lower Pe/d"
+    )]
+    Escape {
+        t: f64,
+        step: u64,
+        droplet: usize,
+        l_sub: usize,
+    },
+    /// A checkpoint could not be decoded.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+}
+
+impl Error {
+    pub fn config(key: &str, msg: impl Into<String>) -> Self {
+        Error::Config {
+            key: key.to_string(),
+            msg: msg.into(),
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,18 @@
+//! rustdrops-core: a multiphase-field engine for dense suspensions of deformable droplets in a
+//! channel (Cahn–Hilliard or Allen–Cahn dynamics of one phase field per droplet, each on its own
+//! co-moving subdomain, advected by a Poiseuille flow, repelling by overlap).
+//!
+//! Modules: `params` (the paper's parameters and their checks), `subdomain` (one droplet's box,
+//! boundary conditions, recentring, moments), `kernel` (chemical potential, dynamics, explicit
+//! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
+
+pub mod error;
+pub mod kernel;
+pub mod params;
+pub mod rng;
+pub mod sim;
+pub mod subdomain;
+
+pub use error::{Error, Result};
+pub use params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc, PHI0};
+pub use sim::{InitSpec, Obs, SampleBlock, SampleSpec, Simulation};

@@ -1,0 +1,667 @@
+//! The simulation: droplets on co-moving subdomains, the shared h field, the time loop with its
+//! health checks and recentring, and sampling of the trajectory.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::kernel::{self, Coeffs};
+use crate::params::{Params, PHI0};
+use crate::rng::Rng;
+use crate::subdomain::{Geom, Moments, Subdomain};
+
+/// How droplets are placed before relaxation.
+#[derive(Debug, Clone)]
+pub struct InitSpec {
+    /// Explicit centres (x, y); if empty, random placement for `packing_fraction`.
+    pub centers: Vec<(f64, f64)>,
+    pub packing_fraction: f64,
+    pub seed: u64,
+    /// Indices of droplets whose field is held fixed.
+    pub frozen: Vec<usize>,
+}
+
+/// Observation of one droplet at one instant (global, unwrapped coordinates).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Obs {
+    pub x: f64,
+    pub y: f64,
+    /// sum phi / phi0 over the subdomain
+    pub mass: f64,
+    /// sites with phi > phi0 / 2
+    pub area: f64,
+    /// central second moments of the body weight
+    pub ixx: f64,
+    pub ixy: f64,
+    pub iyy: f64,
+}
+
+/// What `run_samples` records besides the trajectory rows.
+#[derive(Debug, Clone, Copy)]
+pub struct SampleSpec {
+    /// Samples to take; the state is advanced to the next sample time after the last one.
+    pub count: usize,
+    /// Time units between samples.
+    pub every: u64,
+    /// Overlap profile every this many samples (0: never).
+    pub overlap_stride: usize,
+    /// Rows per overlap bin.
+    pub overlap_dy: usize,
+}
+
+/// Columns produced by `run_samples` (one entry per droplet per sample for trajectory columns).
+#[derive(Debug, Clone, Default)]
+pub struct SampleBlock {
+    pub t: Vec<f64>,
+    pub droplet: Vec<i32>,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub area: Vec<f64>,
+    pub ixx: Vec<f64>,
+    pub ixy: Vec<f64>,
+    pub iyy: Vec<f64>,
+    /// Momentum profile sum_i vx_i sum_x phi_i(x, y): one row of L values per sample.
+    pub momentum: Vec<f64>,
+    /// Density profile sum_i sum_x phi_i(x, y) / phi0 per sample (L values).
+    pub density: Vec<f64>,
+    /// Times of the overlap profiles.
+    pub overlap_t: Vec<f64>,
+    /// Overlap profiles: per recorded sample, nbins x Lx values of
+    /// eps * sum_{rows in bin} sum_{i<j} phi_i^2 phi_j^2.
+    pub overlap: Vec<f64>,
+}
+
+pub struct Simulation {
+    pub params: Params,
+    pub geom: Geom,
+    pub boxes: Vec<Subdomain>,
+    h: Vec<f64>,
+    vrow: Vec<f64>,
+    zero_vrow: Vec<f64>,
+    coeffs: Coeffs,
+    /// steps since the flow was switched on
+    pub step: u64,
+    /// relaxation steps done at Pe = 0
+    pub relax_steps: u64,
+    pool: std::sync::Arc<rayon::ThreadPool>,
+    threads: usize,
+}
+
+/// Periodic distance in x, plain in y.
+fn pdist2(a: (f64, f64), b: (f64, f64), lx: f64) -> f64 {
+    let mut dx = (a.0 - b.0).rem_euclid(lx);
+    if dx > lx / 2.0 {
+        dx -= lx;
+    }
+    let dy = a.1 - b.1;
+    dx * dx + dy * dy
+}
+
+/// Number of droplets for a packing fraction.
+pub fn n_for_packing(p: &Params, pf: f64) -> usize {
+    (pf * (p.lx * p.l) as f64 / (std::f64::consts::PI * p.r * p.r)).round() as usize
+}
+
+/// Random centres for `n` droplets: uniform, with a minimum distance that starts at 2R and
+/// shrinks by 2% whenever 2000 tries in a row fail (dense packings need overlaps; the
+/// relaxation at Pe = 0 removes them).
+pub fn random_centers(p: &Params, n: usize, seed: u64) -> Result<Vec<(f64, f64)>> {
+    let mut rng = Rng::new(seed);
+    let (lx, l, r) = (p.lx as f64, p.l as f64, p.r);
+    let mut dmin = 2.0 * r;
+    let mut out: Vec<(f64, f64)> = Vec::with_capacity(n);
+    while out.len() < n {
+        let mut placed = false;
+        for _ in 0..2000 {
+            let c = (rng.uniform() * lx, r + rng.uniform() * (l - 2.0 * r));
+            if out.iter().all(|&o| pdist2(o, c, lx) >= dmin * dmin) {
+                out.push(c);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            dmin *= 0.98;
+            if dmin < r {
+                return Err(Error::config(
+                    "packing_fraction",
+                    format!(
+                        "random placement failed: {} of {n} droplets placed with centre distance >= R; \
+                         lower packing_fraction or give centers",
+                        out.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+impl Simulation {
+    pub fn new(params: Params, init: &InitSpec, threads: usize) -> Result<Self> {
+        params.validate()?;
+        let (w, h) = params.box_dims();
+        let geom = Geom {
+            l: params.l,
+            lx: params.lx,
+            w,
+            h,
+            bc: params.subdomain_bc,
+        };
+        if params.advection == crate::params::Advection::Central4
+            && geom.x_edge() != crate::subdomain::Edge::Wrap
+        {
+            return Err(Error::config(
+                "advection",
+                "\"central4\" needs subdomain_bc = \"periodic\" (or L_sub >= Lx)",
+            ));
+        }
+        let centers = if init.centers.is_empty() {
+            if !(init.packing_fraction.is_finite()
+                && init.packing_fraction > 0.0
+                && init.packing_fraction < 1.0)
+            {
+                return Err(Error::config(
+                    "packing_fraction",
+                    format!("must be in (0, 1), got {}", init.packing_fraction),
+                ));
+            }
+            let n = n_for_packing(&params, init.packing_fraction);
+            if n == 0 {
+                return Err(Error::config(
+                    "packing_fraction",
+                    "gives zero droplets for this box; raise it or give centers",
+                ));
+            }
+            random_centers(&params, n, init.seed)?
+        } else {
+            for (i, &(x, y)) in init.centers.iter().enumerate() {
+                if !x.is_finite() || !(0.0..=params.l as f64).contains(&y) {
+                    return Err(Error::config(
+                        "centers",
+                        format!(
+                            "centre {i} = ({x}, {y}) must have finite x and 0 <= y <= L = {}",
+                            params.l
+                        ),
+                    ));
+                }
+            }
+            init.centers.clone()
+        };
+        for &f in &init.frozen {
+            if f >= centers.len() {
+                return Err(Error::config(
+                    "frozen",
+                    format!("index {f} out of range 0..{}", centers.len()),
+                ));
+            }
+        }
+        let threads = if threads == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            threads
+        };
+        let pool = std::sync::Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| Error::config("threads", e.to_string()))?,
+        );
+        let mut boxes = Vec::with_capacity(centers.len());
+        for (i, &(cx, cy)) in centers.iter().enumerate() {
+            let ox = (cx - w as f64 / 2.0).round() as i64;
+            let oy = ((cy - h as f64 / 2.0).round() as i64).clamp(0, (params.l - h) as i64);
+            let mut b = Subdomain::new(&geom, ox, oy);
+            for r in 0..h {
+                for c in 0..w {
+                    let x = (ox + c as i64) as f64 + 0.5;
+                    let y = (oy + r as i64) as f64 + 0.5;
+                    let (dx, dy) = (x - cx, y - cy);
+                    if dx * dx + dy * dy < params.r * params.r {
+                        let k = Subdomain::idx(&geom, r, c);
+                        b.phi[k] = PHI0;
+                    }
+                }
+            }
+            b.frozen = init.frozen.contains(&i);
+            boxes.push(b);
+        }
+        let vrow = (0..params.l).map(|r| params.vx(r as f64 + 0.5)).collect();
+        let coeffs = Coeffs::new(&params);
+        Ok(Simulation {
+            h: vec![0.0; params.l * params.lx],
+            zero_vrow: vec![0.0; params.l],
+            vrow,
+            coeffs,
+            geom,
+            boxes,
+            params,
+            step: 0,
+            relax_steps: 0,
+            pool,
+            threads,
+        })
+    }
+
+    pub fn n(&self) -> usize {
+        self.boxes.len()
+    }
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+    /// Time since the flow was switched on.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.params.dt
+    }
+
+    /// Change Pe (e.g. for interactive use); the new value is validated.
+    pub fn set_pe(&mut self, pe: f64) -> Result<()> {
+        let mut p = self.params.clone();
+        p.pe = pe;
+        p.validate()?;
+        self.vrow = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
+        self.params = p;
+        Ok(())
+    }
+
+    /// h = sum_i phi_i^2 on the global grid, built in row bands (deterministic order).
+    fn build_h(&mut self) {
+        let (geo, boxes) = (self.geom, &self.boxes);
+        let band = 4usize;
+        let lx = geo.lx;
+        self.h
+            .par_chunks_mut(band * lx)
+            .enumerate()
+            .for_each(|(bi, chunk)| {
+                chunk.fill(0.0);
+                let y0 = bi * band;
+                let y1 = y0 + chunk.len() / lx;
+                for b in boxes {
+                    let by0 = b.oy as usize;
+                    let (lo, hi) = (by0.max(y0), (by0 + geo.h).min(y1));
+                    if lo >= hi {
+                        continue;
+                    }
+                    let x0 = b.gx0(&geo);
+                    let n1 = geo.w.min(lx - x0);
+                    for gy in lo..hi {
+                        let r = gy - by0;
+                        let i = Subdomain::idx(&geo, r, 0);
+                        let src = &b.phi[i..i + geo.w];
+                        let dst = &mut chunk[(gy - y0) * lx..(gy - y0 + 1) * lx];
+                        for (d, &p) in dst[x0..x0 + n1].iter_mut().zip(&src[..n1]) {
+                            *d += p * p;
+                        }
+                        for (d, &p) in dst[..geo.w - n1].iter_mut().zip(&src[n1..]) {
+                            *d += p * p;
+                        }
+                    }
+                }
+            });
+    }
+
+    fn step_once(&mut self, flow: bool) {
+        self.build_h();
+        let geo = self.geom;
+        let k = self.coeffs;
+        let h = &self.h;
+        let vrow = if flow { &self.vrow } else { &self.zero_vrow };
+        self.boxes.par_iter_mut().for_each(|b| {
+            if !b.frozen {
+                b.gather_h(&geo, h);
+                kernel::advance(b, &geo, &k, vrow);
+            }
+        });
+    }
+
+    /// Moments of all droplets (parallel).
+    pub fn moments(&self) -> Vec<Moments> {
+        let geo = self.geom;
+        self.pool
+            .install(|| self.boxes.par_iter().map(|b| b.moments(&geo)).collect())
+    }
+
+    /// Health checks and recentring from fresh moments.
+    fn check_and_recentre(&mut self) -> Result<()> {
+        let ms = self.moments();
+        let geo = self.geom;
+        let t = self.time();
+        for (i, m) in ms.iter().enumerate() {
+            if let Some((v, r, c)) = m.bad {
+                let b = &self.boxes[i];
+                return Err(Error::Blowup {
+                    t,
+                    step: self.step,
+                    droplet: i,
+                    what: format!(
+                        "phi = {v} at site (x = {}, y = {})",
+                        (b.ox + c as i64).rem_euclid(geo.lx as i64),
+                        b.oy + r as i64
+                    ),
+                    hint: format!(
+                        "dt = {} against the explicit bound {:.4}, or Pe = {} too high",
+                        self.params.dt,
+                        self.params.dt_bound(),
+                        self.params.pe
+                    ),
+                });
+            }
+            if m.edge_max > 0.25 * PHI0 && !self.boxes[i].frozen {
+                return Err(Error::Escape {
+                    t,
+                    step: self.step,
+                    droplet: i,
+                    l_sub: self.params.l_sub,
+                });
+            }
+        }
+        for (b, m) in self.boxes.iter_mut().zip(&ms) {
+            if b.frozen || m.wsum <= 0.0 {
+                continue;
+            }
+            let cx = m.wx / m.wsum - geo.w as f64 / 2.0;
+            let cy = m.wy / m.wsum - geo.h as f64 / 2.0;
+            let sx = if cx.abs() > 2.0 { cx.round() as i64 } else { 0 };
+            let mut sy = 0;
+            if cy.abs() > 2.0 && geo.h < geo.l {
+                let target = (b.oy + cy.round() as i64).clamp(0, (geo.l - geo.h) as i64);
+                sy = target - b.oy;
+            }
+            b.shift(&geo, sx, sy);
+        }
+        Ok(())
+    }
+
+    fn advance_steps(&mut self, n: u64, flow: bool) -> Result<()> {
+        let per = self.params.steps_per_unit();
+        let pool = std::sync::Arc::clone(&self.pool);
+        let mut res = Ok(());
+        pool.install(|| {
+            for _ in 0..n {
+                self.step_once(flow);
+                let counter = if flow {
+                    self.step += 1;
+                    self.step
+                } else {
+                    self.relax_steps += 1;
+                    self.relax_steps
+                };
+                if counter % per == 0 {
+                    if let Err(e) = self.check_and_recentre() {
+                        res = Err(e);
+                        return;
+                    }
+                }
+            }
+        });
+        res
+    }
+
+    /// Relax for `t` time units at Pe = 0 (does not advance the flow clock).
+    pub fn relax(&mut self, t: f64) -> Result<()> {
+        let n = (t / self.params.dt).round() as u64;
+        self.advance_steps(n, false)
+    }
+
+    /// Advance `t` time units with the flow on.
+    pub fn advance(&mut self, t: f64) -> Result<()> {
+        let n = (t / self.params.dt).round() as u64;
+        self.advance_steps(n, true)
+    }
+
+    /// Advance a whole number of steps with the flow on.
+    pub fn advance_n(&mut self, n: u64) -> Result<()> {
+        self.advance_steps(n, true)
+    }
+
+    /// Observations of every droplet now.
+    pub fn observe(&self) -> Vec<Obs> {
+        self.moments()
+            .iter()
+            .zip(&self.boxes)
+            .map(|(m, b)| {
+                let ws = m.wsum.max(f64::MIN_POSITIVE);
+                let (cx, cy) = (m.wx / ws, m.wy / ws);
+                Obs {
+                    x: b.ox as f64 + cx,
+                    y: b.oy as f64 + cy,
+                    mass: m.m0 / PHI0,
+                    area: m.area as f64,
+                    ixx: m.wxx / ws - cx * cx,
+                    ixy: m.wxy / ws - cx * cy,
+                    iyy: m.wyy / ws - cy * cy,
+                }
+            })
+            .collect()
+    }
+
+    /// Per-droplet sum over x of phi_i / phi0 for every global row (N x L, row-major).
+    pub fn row_mass(&self) -> Vec<f64> {
+        let geo = self.geom;
+        let l = geo.l;
+        let mut out = vec![0.0; self.n() * l];
+        for (i, b) in self.boxes.iter().enumerate() {
+            for r in 0..geo.h {
+                let k = Subdomain::idx(&geo, r, 0);
+                let s: f64 = b.phi[k..k + geo.w].iter().sum();
+                out[i * l + b.oy as usize + r] = s / PHI0;
+            }
+        }
+        out
+    }
+
+    /// Global fields: h = sum phi^2 and q = sum phi^4 (L x Lx, row-major).
+    pub fn h_q(&self) -> (Vec<f64>, Vec<f64>) {
+        let geo = self.geom;
+        let mut h = vec![0.0; geo.l * geo.lx];
+        let mut q = vec![0.0; geo.l * geo.lx];
+        for b in &self.boxes {
+            let x0 = b.gx0(&geo);
+            for r in 0..geo.h {
+                let gy = b.oy as usize + r;
+                for c in 0..geo.w {
+                    let p = b.get(&geo, r, c);
+                    let gx = (x0 + c) % geo.lx;
+                    let p2 = p * p;
+                    h[gy * geo.lx + gx] += p2;
+                    q[gy * geo.lx + gx] += p2 * p2;
+                }
+            }
+        }
+        (h, q)
+    }
+
+    /// Overlap density eps * sum_{i<j} phi_i^2 phi_j^2 = eps (h^2 - q) / 2, summed over rows in
+    /// bins of `dy` rows: (ceil(L/dy) x Lx, row-major).
+    pub fn overlap_profile(&self, dy: usize) -> Vec<f64> {
+        let geo = self.geom;
+        let dy = dy.max(1);
+        let nb = geo.l.div_ceil(dy);
+        let (h, q) = self.h_q();
+        let mut out = vec![0.0; nb * geo.lx];
+        let e = self.params.eps;
+        for y in 0..geo.l {
+            let b = y / dy;
+            for x in 0..geo.lx {
+                let k = y * geo.lx + x;
+                out[b * geo.lx + x] += 0.5 * e * (h[k] * h[k] - q[k]);
+            }
+        }
+        out
+    }
+
+    /// For pictures: the index of the droplet with the largest phi at each site (-1 where all
+    /// are below 0.1 phi0) and that phi (both L x Lx, row-major).
+    pub fn composite(&self) -> (Vec<i32>, Vec<f64>) {
+        let geo = self.geom;
+        let mut label = vec![-1i32; geo.l * geo.lx];
+        let mut best = vec![0.0f64; geo.l * geo.lx];
+        for (i, b) in self.boxes.iter().enumerate() {
+            let x0 = b.gx0(&geo);
+            for r in 0..geo.h {
+                let gy = b.oy as usize + r;
+                for c in 0..geo.w {
+                    let p = b.get(&geo, r, c);
+                    let k = gy * geo.lx + (x0 + c) % geo.lx;
+                    if p > best[k] {
+                        best[k] = p;
+                        if p > 0.1 * PHI0 {
+                            label[k] = i as i32;
+                        }
+                    }
+                }
+            }
+        }
+        (label, best)
+    }
+
+    /// Droplet i's field embedded in the global grid (L x Lx, zero outside its box).
+    pub fn global_field(&self, i: usize) -> Vec<f64> {
+        let geo = self.geom;
+        let mut out = vec![0.0; geo.l * geo.lx];
+        let b = &self.boxes[i];
+        let x0 = b.gx0(&geo);
+        for r in 0..geo.h {
+            let gy = b.oy as usize + r;
+            for c in 0..geo.w {
+                out[gy * geo.lx + (x0 + c) % geo.lx] = b.get(&geo, r, c);
+            }
+        }
+        out
+    }
+
+    /// Take `spec.count` samples, `spec.every` time units apart, starting now. Each sample
+    /// records positions and shape now and the centre-of-mass velocity over the next time unit
+    /// (SI definition); the state ends at the sample time after the last one.
+    pub fn run_samples(&mut self, spec: SampleSpec) -> Result<SampleBlock> {
+        let n = self.n();
+        let l = self.geom.l;
+        let mut blk = SampleBlock::default();
+        let per = self.params.steps_per_unit();
+        // velocity window: one time unit, or one step when dt > 1
+        let win_steps = per.max(1);
+        let win_t = win_steps as f64 * self.params.dt;
+        let every_steps = (spec.every as f64 / self.params.dt).round() as u64;
+        if every_steps < win_steps {
+            return Err(Error::config(
+                "sample_every",
+                format!("must be >= the velocity window {win_t}, got {}", spec.every),
+            ));
+        }
+        for s in 0..spec.count {
+            let t = self.time();
+            let o0 = self.observe();
+            let rm = self.row_mass();
+            if spec.overlap_stride > 0 && s % spec.overlap_stride == 0 {
+                blk.overlap_t.push(t);
+                blk.overlap.extend(self.overlap_profile(spec.overlap_dy));
+            }
+            self.advance_n(win_steps)?;
+            let o1 = self.observe();
+            let mut mom = vec![0.0; l];
+            let mut den = vec![0.0; l];
+            for i in 0..n {
+                let (a, b) = (&o0[i], &o1[i]);
+                let vx = (b.x - a.x) / win_t;
+                let vy = (b.y - a.y) / win_t;
+                blk.t.push(t);
+                blk.droplet.push(i as i32);
+                blk.x.push(a.x);
+                blk.y.push(a.y);
+                blk.vx.push(vx);
+                blk.vy.push(vy);
+                blk.mass.push(a.mass);
+                blk.area.push(a.area);
+                blk.ixx.push(a.ixx);
+                blk.ixy.push(a.ixy);
+                blk.iyy.push(a.iyy);
+                for y in 0..l {
+                    let m = rm[i * l + y];
+                    mom[y] += vx * m * PHI0;
+                    den[y] += m;
+                }
+            }
+            blk.momentum.extend(mom);
+            blk.density.extend(den);
+            self.advance_n(every_steps - win_steps)?;
+        }
+        Ok(blk)
+    }
+
+    /// Full state as bytes (fields, box positions, clocks) for checkpoints.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let geo = self.geom;
+        let mut out = Vec::with_capacity(64 + self.n() * (17 + 8 * geo.w * geo.h));
+        out.extend_from_slice(b"RDCK0001");
+        let fp = format!("{:?}", self.params);
+        out.extend_from_slice(&(fp.len() as u64).to_le_bytes());
+        out.extend_from_slice(fp.as_bytes());
+        for v in [
+            self.n() as u64,
+            geo.w as u64,
+            geo.h as u64,
+            self.step,
+            self.relax_steps,
+        ] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for b in &self.boxes {
+            out.extend_from_slice(&b.ox.to_le_bytes());
+            out.extend_from_slice(&b.oy.to_le_bytes());
+            out.push(b.frozen as u8);
+            for v in b.interior(&geo) {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Restore a state written by `to_bytes` into a simulation built from the same parameters.
+    pub fn load_bytes(&mut self, data: &[u8]) -> Result<()> {
+        let bad = |m: &str| Error::Checkpoint(m.to_string());
+        let mut pos = 0usize;
+        let mut take = |n: usize| -> Result<&[u8]> {
+            let s = data.get(pos..pos + n).ok_or_else(|| bad("truncated"))?;
+            pos += n;
+            Ok(s)
+        };
+        if take(8)? != b"RDCK0001" {
+            return Err(bad("not a rustdrops checkpoint (bad magic)"));
+        }
+        let u64_of = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
+        let fplen = u64_of(take(8)?) as usize;
+        let fp = take(fplen)?;
+        if fp != format!("{:?}", self.params).as_bytes() {
+            return Err(bad("written with different parameters"));
+        }
+        let n = u64_of(take(8)?) as usize;
+        let w = u64_of(take(8)?) as usize;
+        let h = u64_of(take(8)?) as usize;
+        let geo = self.geom;
+        if n != self.n() || w != geo.w || h != geo.h {
+            return Err(bad("droplet count or subdomain size differs"));
+        }
+        let step = u64_of(take(8)?);
+        let relax = u64_of(take(8)?);
+        let mut boxes = self.boxes.clone();
+        for b in boxes.iter_mut() {
+            b.ox = u64_of(take(8)?) as i64;
+            b.oy = u64_of(take(8)?) as i64;
+            b.frozen = take(1)?[0] != 0;
+            let raw = take(8 * w * h)?;
+            let vals: Vec<f64> = raw
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                .collect();
+            b.set_interior(&geo, &vals);
+        }
+        self.boxes = boxes;
+        self.step = step;
+        self.relax_steps = relax;
+        Ok(())
+    }
+}

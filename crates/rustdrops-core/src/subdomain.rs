@@ -1,0 +1,297 @@
+//! One droplet's field on its co-moving square subdomain, with ghost layers, boundary
+//! conditions, the recentring shift and the per-droplet moments.
+//!
+//! Lattice convention: box site (r, c) holds the value at global position
+//! (ox + c + 1/2, oy + r + 1/2); x wraps with period Lx, walls sit at y = 0 and y = L.
+
+use crate::params::{SubdomainBc, PHI0};
+
+/// Ghost width on every side (central4 advection and the 9-point Laplacian need it).
+pub const PAD: usize = 2;
+
+/// Threshold below which phi counts as vapour, not body, in the body-weighted moments.
+pub const PHI_BODY: f64 = 0.1 * PHI0;
+
+/// How a ghost layer is filled from the interior.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Edge {
+    /// Wrap to the opposite side of the box (in-box periodicity, or the true periodic seam).
+    Wrap,
+    /// Mirror about the edge face (zero normal gradient: walls and closed box edges).
+    Mirror,
+    /// Zero outside (Dirichlet phi = 0).
+    Zero,
+}
+
+/// Geometry shared by all boxes of a simulation.
+#[derive(Debug, Clone, Copy)]
+pub struct Geom {
+    pub l: usize,
+    pub lx: usize,
+    pub w: usize,
+    pub h: usize,
+    pub bc: SubdomainBc,
+}
+
+impl Geom {
+    pub fn stride(&self) -> usize {
+        self.w + 2 * PAD
+    }
+    pub fn padded_len(&self) -> usize {
+        self.stride() * (self.h + 2 * PAD)
+    }
+    /// Box spans the whole periodic length: its x edges are the true periodic seam.
+    pub fn x_global(&self) -> bool {
+        self.w == self.lx
+    }
+    pub fn x_edge(&self) -> Edge {
+        if self.x_global() {
+            return Edge::Wrap;
+        }
+        match self.bc {
+            SubdomainBc::Periodic => Edge::Wrap,
+            SubdomainBc::NoFlux => Edge::Mirror,
+            SubdomainBc::Dirichlet => Edge::Zero,
+        }
+    }
+    /// (bottom, top) y edges for a box at row offset oy.
+    pub fn y_edges(&self, oy: i64) -> (Edge, Edge) {
+        let open = match self.bc {
+            SubdomainBc::Dirichlet => Edge::Zero,
+            _ => Edge::Mirror,
+        };
+        let bottom = if oy == 0 { Edge::Mirror } else { open };
+        let top = if oy as usize + self.h == self.l {
+            Edge::Mirror
+        } else {
+            open
+        };
+        (bottom, top)
+    }
+    /// Advective flux through the x edges must be zeroed (closed box that is not global).
+    pub fn x_closed(&self) -> bool {
+        !self.x_global() && self.bc == SubdomainBc::NoFlux
+    }
+}
+
+/// Fill the ghost layers of a padded array `a` (interior w x h) for the given edges.
+pub fn fill_ghosts(a: &mut [f64], g: &Geom, xe: Edge, ye: (Edge, Edge)) {
+    let s = g.stride();
+    let (w, h) = (g.w, g.h);
+    // x ghosts on interior rows
+    for r in 0..h {
+        let row = &mut a[(r + PAD) * s..(r + PAD + 1) * s];
+        for k in 1..=PAD {
+            let (lft, rgt) = match xe {
+                Edge::Wrap => (row[PAD + w - k], row[PAD + k - 1]),
+                Edge::Mirror => (row[PAD + k - 1], row[PAD + w - k]),
+                Edge::Zero => (0.0, 0.0),
+            };
+            row[PAD - k] = lft;
+            row[PAD + w - 1 + k] = rgt;
+        }
+    }
+    // y ghosts over the full padded width (fills corners consistently)
+    for k in 1..=PAD {
+        let dst = PAD - k;
+        match ye.0 {
+            Edge::Mirror => copy_row(a, s, PAD + k - 1, dst),
+            Edge::Zero => a[dst * s..(dst + 1) * s].fill(0.0),
+            Edge::Wrap => copy_row(a, s, PAD + h - k, dst),
+        }
+        let dst = PAD + h - 1 + k;
+        match ye.1 {
+            Edge::Mirror => copy_row(a, s, PAD + h - k, dst),
+            Edge::Zero => a[dst * s..(dst + 1) * s].fill(0.0),
+            Edge::Wrap => copy_row(a, s, PAD + k - 1, dst),
+        }
+    }
+}
+
+fn copy_row(a: &mut [f64], s: usize, src: usize, dst: usize) {
+    a.copy_within(src * s..(src + 1) * s, dst * s);
+}
+
+/// Moments of one droplet in its box's local frame.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Moments {
+    /// sum phi (all sites, vapour included)
+    pub m0: f64,
+    /// body weight sum of w = max(phi - PHI_BODY, 0)
+    pub wsum: f64,
+    pub wx: f64,
+    pub wy: f64,
+    pub wxx: f64,
+    pub wxy: f64,
+    pub wyy: f64,
+    /// sites with phi > phi0 / 2
+    pub area: u64,
+    /// first non-finite or runaway value found (value, r, c)
+    pub bad: Option<(f64, usize, usize)>,
+    /// largest phi on a box edge that is neither a wall nor the true periodic seam
+    pub edge_max: f64,
+}
+
+/// One droplet: field, position of its box, scratch buffers.
+#[derive(Debug, Clone)]
+pub struct Subdomain {
+    /// Box origin: global column (unwrapped, continuous across the periodic seam) and row.
+    pub ox: i64,
+    pub oy: i64,
+    pub frozen: bool,
+    /// Padded field.
+    pub phi: Vec<f64>,
+    pub(crate) mu: Vec<f64>,
+    pub(crate) next: Vec<f64>,
+    /// h on this box's window, unpadded (w x h).
+    pub(crate) hloc: Vec<f64>,
+}
+
+impl Subdomain {
+    pub fn new(g: &Geom, ox: i64, oy: i64) -> Self {
+        let n = g.padded_len();
+        Subdomain {
+            ox,
+            oy,
+            frozen: false,
+            phi: vec![0.0; n],
+            mu: vec![0.0; n],
+            next: vec![0.0; n],
+            hloc: vec![0.0; g.w * g.h],
+        }
+    }
+
+    #[inline]
+    pub fn idx(g: &Geom, r: usize, c: usize) -> usize {
+        (r + PAD) * g.stride() + c + PAD
+    }
+
+    /// Interior value at (r, c).
+    pub fn get(&self, g: &Geom, r: usize, c: usize) -> f64 {
+        self.phi[Self::idx(g, r, c)]
+    }
+
+    /// Start column of this box in the global periodic grid.
+    pub fn gx0(&self, g: &Geom) -> usize {
+        self.ox.rem_euclid(g.lx as i64) as usize
+    }
+
+    /// The interior as a dense row-major w x h array (rows = y).
+    pub fn interior(&self, g: &Geom) -> Vec<f64> {
+        let mut out = Vec::with_capacity(g.w * g.h);
+        for r in 0..g.h {
+            let i = Self::idx(g, r, 0);
+            out.extend_from_slice(&self.phi[i..i + g.w]);
+        }
+        out
+    }
+
+    pub fn set_interior(&mut self, g: &Geom, data: &[f64]) {
+        for r in 0..g.h {
+            let i = Self::idx(g, r, 0);
+            self.phi[i..i + g.w].copy_from_slice(&data[r * g.w..(r + 1) * g.w]);
+        }
+    }
+
+    /// Copy h on the box window into `hloc`.
+    pub(crate) fn gather_h(&mut self, g: &Geom, hglob: &[f64]) {
+        let x0 = self.gx0(g);
+        let n1 = g.w.min(g.lx - x0);
+        for r in 0..g.h {
+            let gy = self.oy as usize + r;
+            let src = &hglob[gy * g.lx..(gy + 1) * g.lx];
+            let dst = &mut self.hloc[r * g.w..(r + 1) * g.w];
+            dst[..n1].copy_from_slice(&src[x0..x0 + n1]);
+            if n1 < g.w {
+                dst[n1..].copy_from_slice(&src[..g.w - n1]);
+            }
+        }
+    }
+
+    /// Moments and health checks of the interior.
+    pub fn moments(&self, g: &Geom) -> Moments {
+        let mut m = Moments::default();
+        let s = g.stride();
+        for r in 0..g.h {
+            let yc = r as f64 + 0.5;
+            let row = &self.phi[(r + PAD) * s + PAD..(r + PAD) * s + PAD + g.w];
+            let (mut m0, mut ws, mut wx, mut wxx, mut area) = (0.0, 0.0, 0.0, 0.0, 0u64);
+            for (c, &p) in row.iter().enumerate() {
+                let xc = c as f64 + 0.5;
+                m0 += p;
+                let w = (p - PHI_BODY).max(0.0);
+                ws += w;
+                wx += w * xc;
+                wxx += w * xc * xc;
+                area += (p > 0.5 * PHI0) as u64;
+            }
+            if !(m0.is_finite() && row.iter().all(|p| p.abs() < 25.0 * PHI0)) && m.bad.is_none() {
+                let (c, &p) = row
+                    .iter()
+                    .enumerate()
+                    .find(|(_, p)| !(p.abs() < 25.0 * PHI0))
+                    .unwrap_or((0, &f64::NAN));
+                m.bad = Some((p, r, c));
+            }
+            m.m0 += m0;
+            m.wsum += ws;
+            m.wx += wx;
+            m.wxx += wxx;
+            m.wy += ws * yc;
+            m.wyy += ws * yc * yc;
+            m.wxy += wx * yc;
+            m.area += area;
+        }
+        // edges that are neither walls nor the true periodic seam
+        let mut emax: f64 = 0.0;
+        if !g.x_global() {
+            for r in 0..g.h {
+                emax = emax.max(self.get(g, r, 0)).max(self.get(g, r, g.w - 1));
+            }
+        }
+        let (yb, yt) = (self.oy == 0, self.oy as usize + g.h == g.l);
+        for c in 0..g.w {
+            if !yb {
+                emax = emax.max(self.get(g, 0, c));
+            }
+            if !yt {
+                emax = emax.max(self.get(g, g.h - 1, c));
+            }
+        }
+        m.edge_max = emax;
+        m
+    }
+
+    /// Shift the box by (sx, sy) sites: new(r, c) = old(r + sy, c + sx). Cyclic for periodic and
+    /// closed boxes (no vapour is dropped: mass is exact), zero fill for Dirichlet boxes.
+    pub fn shift(&mut self, g: &Geom, sx: i64, sy: i64) {
+        if sx == 0 && sy == 0 {
+            return;
+        }
+        let cyclic = g.bc != SubdomainBc::Dirichlet || g.x_global();
+        let cyclic_y = g.bc != SubdomainBc::Dirichlet;
+        let (w, h) = (g.w as i64, g.h as i64);
+        let old = self.interior(g);
+        let mut new = vec![0.0; old.len()];
+        for r in 0..h {
+            let mut rr = r + sy;
+            if cyclic_y {
+                rr = rr.rem_euclid(h);
+            } else if !(0..h).contains(&rr) {
+                continue;
+            }
+            for c in 0..w {
+                let mut cc = c + sx;
+                if cyclic {
+                    cc = cc.rem_euclid(w);
+                } else if !(0..w).contains(&cc) {
+                    continue;
+                }
+                new[(r * w + c) as usize] = old[(rr * w + cc) as usize];
+            }
+        }
+        self.set_interior(g, &new);
+        self.ox += sx;
+        self.oy += sy;
+    }
+}

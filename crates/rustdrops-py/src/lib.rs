@@ -1,0 +1,408 @@
+//! Thin Python binding of rustdrops-core: maps engine errors to the `rustdrops.errors`
+//! exceptions, releases the GIL during integration, and hands trajectories to Python as Arrow
+//! record batches (zero copy through the Arrow C data interface).
+
+use std::sync::Arc;
+
+use arrow_array::{ArrayRef, Float64Array, Int32Array, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use pyo3_arrow::PyRecordBatch;
+
+use rustdrops_core as core;
+use rustdrops_core::{
+    Advection, AreaConstraint, Dynamics, Error, InitSpec, Params, SampleSpec, Stencil, SubdomainBc,
+};
+
+fn raise(py: Python<'_>, e: Error) -> PyErr {
+    let (name, key) = match &e {
+        Error::Config { key, .. } => ("ConfigError", Some(key.clone())),
+        Error::Blowup { .. } => ("BlowupError", None),
+        Error::Escape { .. } => ("EscapeError", None),
+        Error::Checkpoint(_) => ("CheckpointError", None),
+    };
+    let msg = e.to_string();
+    let built = (|| -> PyResult<PyErr> {
+        let cls = py.import("rustdrops.errors")?.getattr(name)?;
+        let obj = match key {
+            Some(k) => cls.call1((msg.clone(), k))?,
+            None => cls.call1((msg.clone(),))?,
+        };
+        Ok(PyErr::from_value(obj))
+    })();
+    built.unwrap_or_else(|_| PyRuntimeError::new_err(msg))
+}
+
+fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
+    let v = d
+        .get_item(key)?
+        .ok_or_else(|| PyRuntimeError::new_err(format!("internal: missing key {key}")))?;
+    v.extract::<T>()
+        .map_err(|_| PyRuntimeError::new_err(format!("internal: key {key} has the wrong type")))
+}
+
+fn params_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Params> {
+    fn e<T>(py: Python<'_>, r: core::Result<T>) -> PyResult<T> {
+        r.map_err(|e| raise(py, e))
+    }
+    Ok(Params {
+        l: get(d, "L")?,
+        lx: get(d, "Lx")?,
+        r: get(d, "R")?,
+        xi: get(d, "xi")?,
+        eps: get(d, "eps")?,
+        m: get(d, "M")?,
+        d: get(d, "d")?,
+        pe: get(d, "Pe")?,
+        dt: get(d, "dt")?,
+        l_sub: get(d, "L_sub")?,
+        dynamics: e(py, Dynamics::parse(&get::<String>(d, "dynamics")?))?,
+        area_constraint: e(
+            py,
+            AreaConstraint::parse(&get::<String>(d, "area_constraint")?),
+        )?,
+        mu_area: get(d, "mu_area")?,
+        subdomain_bc: e(py, SubdomainBc::parse(&get::<String>(d, "subdomain_bc")?))?,
+        laplacian: e(py, Stencil::parse(&get::<String>(d, "laplacian")?))?,
+        advection: e(py, Advection::parse(&get::<String>(d, "advection")?))?,
+    })
+}
+
+/// Validate the physical parameters; returns derived quantities.
+#[pyfunction]
+fn validate<'py>(py: Python<'py>, params: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from(py, params)?;
+    p.validate().map_err(|e| raise(py, e))?;
+    derived(py, &p)
+}
+
+fn derived<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("alpha", p.alpha())?;
+    out.set_item("kappa", p.kappa())?;
+    out.set_item("sigma", p.sigma())?;
+    out.set_item("V", p.v_unit())?;
+    out.set_item("vmax", p.vmax())?;
+    out.set_item("dt_bound", p.dt_bound())?;
+    let (w, h) = p.box_dims();
+    out.set_item("box", (w, h))?;
+    Ok(out)
+}
+
+/// Explicit-Euler stability bound for the given parameters (no other checks).
+#[pyfunction]
+fn stability_bound(py: Python<'_>, params: &Bound<'_, PyDict>) -> PyResult<f64> {
+    Ok(params_from(py, params)?.dt_bound())
+}
+
+/// Default dt for (d, dynamics) with the given eps, xi, M and Laplacian.
+#[pyfunction]
+fn default_dt(d: f64, dynamics: &str, eps: f64, xi: f64, m: f64, laplacian: &str) -> PyResult<f64> {
+    let dy = Dynamics::parse(dynamics).unwrap_or(Dynamics::CahnHilliard);
+    let st = Stencil::parse(laplacian).unwrap_or(Stencil::Five);
+    Ok(core::params::default_dt(d, dy, eps, xi, m, st.lam_max()))
+}
+
+/// Number of droplets the packing fraction gives.
+#[pyfunction]
+fn n_for_packing(
+    py: Python<'_>,
+    params: &Bound<'_, PyDict>,
+    packing_fraction: f64,
+) -> PyResult<usize> {
+    Ok(core::sim::n_for_packing(
+        &params_from(py, params)?,
+        packing_fraction,
+    ))
+}
+
+fn f64col(name: &str, v: Vec<f64>) -> (Field, ArrayRef) {
+    (
+        Field::new(name, DataType::Float64, false),
+        Arc::new(Float64Array::from(v)) as ArrayRef,
+    )
+}
+
+/// The engine object behind `rustdrops.Simulation`.
+#[pyclass(module = "rustdrops._rustdrops")]
+struct Engine {
+    sim: core::Simulation,
+}
+
+#[pymethods]
+impl Engine {
+    #[new]
+    #[pyo3(signature = (params, centers, frozen, packing_fraction, seed, threads))]
+    fn new(
+        py: Python<'_>,
+        params: &Bound<'_, PyDict>,
+        centers: Vec<(f64, f64)>,
+        frozen: Vec<usize>,
+        packing_fraction: f64,
+        seed: u64,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let p = params_from(py, params)?;
+        let init = InitSpec {
+            centers,
+            packing_fraction,
+            seed,
+            frozen,
+        };
+        let sim = py
+            .detach(|| core::Simulation::new(p, &init, threads))
+            .map_err(|e| raise(py, e))?;
+        Ok(Engine { sim })
+    }
+
+    #[getter]
+    fn n(&self) -> usize {
+        self.sim.n()
+    }
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time()
+    }
+    #[getter]
+    fn step(&self) -> u64 {
+        self.sim.step
+    }
+    #[getter]
+    fn relax_steps(&self) -> u64 {
+        self.sim.relax_steps
+    }
+    #[getter]
+    fn threads(&self) -> usize {
+        self.sim.threads()
+    }
+    #[getter]
+    fn box_shape(&self) -> (usize, usize) {
+        (self.sim.geom.h, self.sim.geom.w)
+    }
+
+    fn derived<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        derived(py, &self.sim.params)
+    }
+
+    fn set_pe(&mut self, py: Python<'_>, pe: f64) -> PyResult<()> {
+        self.sim.set_pe(pe).map_err(|e| raise(py, e))
+    }
+
+    /// Relax t time units at Pe = 0.
+    fn relax(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.relax(t)).map_err(|e| raise(py, e))
+    }
+
+    /// Advance t time units with the flow on.
+    fn advance(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.advance(t)).map_err(|e| raise(py, e))
+    }
+
+    /// Advance n steps with the flow on.
+    fn advance_steps(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.advance_n(n)).map_err(|e| raise(py, e))
+    }
+
+    /// Current observations as a pyarrow RecordBatch (droplet, x, y, mass, area, Ixx, Ixy, Iyy).
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let obs = self.sim.observe();
+        let cols = vec![
+            (
+                Field::new("droplet", DataType::Int32, false),
+                Arc::new(Int32Array::from_iter_values(0..obs.len() as i32)) as ArrayRef,
+            ),
+            f64col("x", obs.iter().map(|o| o.x).collect()),
+            f64col("y", obs.iter().map(|o| o.y).collect()),
+            f64col("mass", obs.iter().map(|o| o.mass).collect()),
+            f64col("area", obs.iter().map(|o| o.area).collect()),
+            f64col("Ixx", obs.iter().map(|o| o.ixx).collect()),
+            f64col("Ixy", obs.iter().map(|o| o.ixy).collect()),
+            f64col("Iyy", obs.iter().map(|o| o.iyy).collect()),
+        ];
+        batch(py, cols)
+    }
+
+    /// Take `count` samples `every` time units apart; returns (trajectory batch, extras dict).
+    #[pyo3(signature = (count, every, overlap_stride=0, overlap_dy=2))]
+    fn run_samples<'py>(
+        &mut self,
+        py: Python<'py>,
+        count: usize,
+        every: u64,
+        overlap_stride: usize,
+        overlap_dy: usize,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+        let spec = SampleSpec {
+            count,
+            every,
+            overlap_stride,
+            overlap_dy,
+        };
+        let sim = &mut self.sim;
+        let blk = py
+            .detach(|| sim.run_samples(spec))
+            .map_err(|e| raise(py, e))?;
+        let l = self.sim.geom.l;
+        let lx = self.sim.geom.lx;
+        let cols = vec![
+            f64col("t", blk.t),
+            (
+                Field::new("droplet", DataType::Int32, false),
+                Arc::new(Int32Array::from(blk.droplet)) as ArrayRef,
+            ),
+            f64col("x", blk.x),
+            f64col("y", blk.y),
+            f64col("vx", blk.vx),
+            f64col("vy", blk.vy),
+            f64col("mass", blk.mass),
+            f64col("area", blk.area),
+            f64col("Ixx", blk.ixx),
+            f64col("Ixy", blk.ixy),
+            f64col("Iyy", blk.iyy),
+        ];
+        let rb = batch(py, cols)?;
+        let extra = PyDict::new(py);
+        let ns = count;
+        let mom = blk.momentum.into_pyarray(py).reshape([ns, l])?;
+        let den = blk.density.into_pyarray(py).reshape([ns, l])?;
+        extra.set_item("momentum", mom)?;
+        extra.set_item("density", den)?;
+        let no = blk.overlap_t.len();
+        let nb = if no > 0 {
+            blk.overlap.len() / (no * lx)
+        } else {
+            0
+        };
+        extra.set_item("overlap_t", blk.overlap_t.into_pyarray(py))?;
+        extra.set_item(
+            "overlap",
+            blk.overlap.into_pyarray(py).reshape([no, nb, lx])?,
+        )?;
+        Ok((rb, extra))
+    }
+
+    /// Droplet i's box interior (rows = y) and its origin (ox, oy) in global sites.
+    fn box_field<'py>(
+        &self,
+        py: Python<'py>,
+        i: usize,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, (i64, i64))> {
+        let b =
+            self.sim.boxes.get(i).ok_or_else(|| {
+                pyo3::exceptions::PyIndexError::new_err("droplet index out of range")
+            })?;
+        let g = self.sim.geom;
+        let a = b.interior(&g).into_pyarray(py).reshape([g.h, g.w])?;
+        Ok((a, (b.ox, b.oy)))
+    }
+
+    /// Replace droplet i's box interior (same shape as box_field returns).
+    fn set_box_field(&mut self, i: usize, data: Vec<f64>) -> PyResult<()> {
+        let g = self.sim.geom;
+        if data.len() != g.w * g.h {
+            return Err(pyo3::exceptions::PyValueError::new_err("wrong field size"));
+        }
+        let b =
+            self.sim.boxes.get_mut(i).ok_or_else(|| {
+                pyo3::exceptions::PyIndexError::new_err("droplet index out of range")
+            })?;
+        b.set_interior(&g, &data);
+        Ok(())
+    }
+
+    /// Droplet i's field on the global L x Lx grid.
+    fn global_field<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if i >= self.sim.n() {
+            return Err(pyo3::exceptions::PyIndexError::new_err(
+                "droplet index out of range",
+            ));
+        }
+        let g = self.sim.geom;
+        Ok(self
+            .sim
+            .global_field(i)
+            .into_pyarray(py)
+            .reshape([g.l, g.lx])?)
+    }
+
+    /// (h, q) = (sum phi^2, sum phi^4) on the global grid.
+    fn h_q<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let g = self.sim.geom;
+        let (h, q) = self.sim.h_q();
+        Ok((
+            h.into_pyarray(py).reshape([g.l, g.lx])?,
+            q.into_pyarray(py).reshape([g.l, g.lx])?,
+        ))
+    }
+
+    /// (label, phi_max) on the global grid for pictures.
+    fn composite<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<i32>>, Bound<'py, PyArray2<f64>>)> {
+        let g = self.sim.geom;
+        let (lab, best) = self.sim.composite();
+        Ok((
+            lab.into_pyarray(py).reshape([g.l, g.lx])?,
+            best.into_pyarray(py).reshape([g.l, g.lx])?,
+        ))
+    }
+
+    fn overlap_profile<'py>(
+        &self,
+        py: Python<'py>,
+        dy: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let g = self.sim.geom;
+        let v = self.sim.overlap_profile(dy);
+        let nb = v.len() / g.lx;
+        Ok(v.into_pyarray(py).reshape([nb, g.lx])?)
+    }
+
+    fn row_mass<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let g = self.sim.geom;
+        Ok(self
+            .sim
+            .row_mass()
+            .into_pyarray(py)
+            .reshape([self.sim.n(), g.l])?)
+    }
+
+    fn frozen(&self) -> Vec<bool> {
+        self.sim.boxes.iter().map(|b| b.frozen).collect()
+    }
+
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.sim.to_bytes())
+    }
+
+    fn load_bytes(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
+        self.sim.load_bytes(data).map_err(|e| raise(py, e))
+    }
+}
+
+fn batch<'py>(py: Python<'py>, cols: Vec<(Field, ArrayRef)>) -> PyResult<Bound<'py, PyAny>> {
+    let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = cols.into_iter().unzip();
+    let rb = RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    PyRecordBatch::new(rb).into_pyarrow(py)
+}
+
+#[pymodule]
+fn _rustdrops(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Engine>()?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(stability_bound, m)?)?;
+    m.add_function(wrap_pyfunction!(default_dt, m)?)?;
+    m.add_function(wrap_pyfunction!(n_for_packing, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,278 @@
+"""Running a scene to disk: relaxation, sampling, Parquet outputs flushed in parts, atomic
+checkpoints and resume.
+
+Layout of a run directory::
+
+    DIR/config.toml            the resolved configuration
+    DIR/trajectory.parquet     one row per droplet per sample
+    DIR/profiles.parquet       momentum and density profiles per sample (for P(y))
+    DIR/overlap.parquet        overlap profiles (if overlap_every > 0)
+    DIR/snapshots.parquet      compact field snapshots (if snapshot_every > 0)
+    DIR/checkpoint.bin         latest checkpoint (if checkpoint_every > 0)
+    DIR/parts/                 parts written while the run goes on (each a valid Parquet file);
+                               merged into the files above when the run ends
+
+A run killed at any moment leaves valid Parquet parts of every flushed block; ``resume=True``
+continues from the latest checkpoint and gives the same bytes as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import __version__
+from .config import Config
+from .errors import CheckpointError, SimulationError
+from .simulation import Simulation
+
+KINDS = ("trajectory", "profiles", "overlap", "snapshots")
+PHI0 = 2.0
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _atomic_write_table(path: Path, table: pa.Table, row_group_size: int | None = None) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(table, tmp, row_group_size=row_group_size, compression="zstd")
+    os.replace(tmp, path)
+
+
+def metadata(config: Config) -> dict[bytes, bytes]:
+    return {
+        b"rustdrops.config": config.to_toml().encode(),
+        b"rustdrops.seed": str(config.seed).encode(),
+        b"rustdrops.version": __version__.encode(),
+        b"rustdrops.L": str(config.L).encode(),
+        b"rustdrops.Lx": str(config.Lx_).encode(),
+    }
+
+
+class Progress:
+    """A one-line progress bar on a terminal; silent otherwise."""
+
+    def __init__(self, total: float, label: str, enabled: bool | None = None) -> None:
+        self.total = max(total, 1e-300)
+        self.label = label
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.t0 = time.monotonic()
+        self.last = 0.0
+
+    def update(self, done: float, force: bool = False) -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if not force and now - self.last < 0.2:
+            return
+        self.last = now
+        frac = min(done / self.total, 1.0)
+        el = now - self.t0
+        eta = el / frac - el if frac > 0 else float("nan")
+        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
+        sys.stderr.write(f"\r{self.label} [{bar}] {100 * frac:5.1f}%  {el:6.0f}s  eta {eta:6.0f}s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.update(self.total, force=True)
+            sys.stderr.write("\n")
+
+
+def _snapshot_table(t: float, label: np.ndarray, phimax: np.ndarray) -> pa.Table:
+    lab = pa.array([label.astype(np.int16).ravel()], type=pa.list_(pa.int16()))
+    q = np.clip(np.rint(phimax / PHI0 * 255.0), 0, 255).astype(np.uint8).ravel()
+    return pa.table({"t": pa.array([t]), "label": lab,
+                     "phi": pa.array([q], type=pa.list_(pa.uint8()))})
+
+
+def _profile_table(t: float, mom: np.ndarray, den: np.ndarray) -> pa.Table:
+    L = mom.shape[-1]
+    return pa.table({
+        "t": np.full(L, t),
+        "y": np.arange(L, dtype=np.float64) + 0.5,
+        "momentum": mom.reshape(-1),
+        "density": den.reshape(-1),
+    })
+
+
+def _overlap_table(t: float, prof: np.ndarray, dy: int) -> pa.Table:
+    nb, lx = prof.shape
+    values = pa.FixedSizeListArray.from_arrays(pa.array(prof.astype(np.float32).ravel()), lx)
+    return pa.table({
+        "t": np.full(nb, t),
+        "y0": (np.arange(nb) * dy).astype(np.int32),
+        "O": values,
+    })
+
+
+def run(
+    config: Config | None = None,
+    out: str | Path | None = None,
+    *,
+    resume: bool = False,
+    progress: bool | None = False,
+    on_sample: Callable[[int, int], None] | None = None,
+) -> pa.Table:
+    """Run a scene and return its trajectory table; with ``out``, write the run directory.
+
+    ``resume`` continues from ``out/checkpoint.bin`` if it exists (else starts afresh).
+    """
+    cfg = config if config is not None else Config()
+    outdir = Path(out) if out is not None else None
+    n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
+    snap_stride = cfg.snapshot_every // cfg.sample_every if cfg.snapshot_every else 0
+    ovl_stride = cfg.overlap_every // cfg.sample_every if cfg.overlap_every else 0
+    ckpt_stride = cfg.checkpoint_every // cfg.sample_every if cfg.checkpoint_every else 0
+
+    sim = Simulation(cfg)
+    meta = metadata(cfg)
+    parts_dir = outdir / "parts" if outdir else None
+    done = 0
+    part = 0
+    mem: dict[str, list[pa.Table]] = {k: [] for k in KINDS}
+    if outdir is not None:
+        outdir.mkdir(parents=True, exist_ok=True)
+        ck = outdir / "checkpoint.bin"
+        final = outdir / "trajectory.parquet"
+        if resume and final.is_file() and not parts_dir.exists() and not ck.is_file():
+            return pq.read_table(final)  # finished already
+        if resume and ck.is_file():
+            done, part = _load_checkpoint(ck, sim, cfg)
+            for p in sorted(parts_dir.glob("*.parquet")) if parts_dir.exists() else []:
+                if int(p.stem.split("-")[1]) >= part:
+                    p.unlink()
+        else:
+            if parts_dir.exists():
+                shutil.rmtree(parts_dir)
+            for k in KINDS:
+                (outdir / f"{k}.parquet").unlink(missing_ok=True)
+            ck.unlink(missing_ok=True)
+        parts_dir.mkdir(exist_ok=True)
+        cfg.save(outdir / "config.toml")
+
+    bar = Progress(cfg.t_relax + cfg.t_sim, "rustdrops run", progress if progress else False)
+    if done == 0 and sim.t == 0 and sim._e.relax_steps == 0 and cfg.t_relax > 0:
+        # relax in slices so the progress bar moves
+        n_sl = max(1, min(100, int(cfg.t_relax // max(cfg.sample_every, 1))))
+        sl = cfg.t_relax / n_sl
+        for k in range(n_sl):
+            sim.relax(sl)
+            bar.update((k + 1) * sl)
+
+    pending: dict[str, list[pa.Table]] = {k: [] for k in KINDS}
+
+    def flush() -> None:
+        nonlocal part
+        if not any(pending[k] for k in KINDS):
+            return
+        for k in KINDS:
+            if pending[k]:
+                tab = pa.concat_tables(pending[k])
+                if parts_dir is not None:
+                    _atomic_write_table(parts_dir / f"{k}-{part:06d}.parquet", tab)
+                else:
+                    mem[k].append(tab)
+                pending[k] = []
+        part += 1
+
+    error: BaseException | None = None
+    try:
+        while done < n_total:
+            t = sim.t
+            if snap_stride and done % snap_stride == 0:
+                lab, best = sim.composite()
+                pending["snapshots"].append(_snapshot_table(t, lab, best))
+            ov = 1 if (ovl_stride and done % ovl_stride == 0) else 0
+            rb, extra = sim.sample_with_profiles(1, cfg.sample_every, ov, cfg.overlap_dy)
+            pending["trajectory"].append(pa.Table.from_batches([rb]))
+            pending["profiles"].append(_profile_table(t, extra["momentum"], extra["density"]))
+            if ov:
+                pending["overlap"].append(_overlap_table(t, extra["overlap"][0], cfg.overlap_dy))
+            done += 1
+            if on_sample is not None:
+                on_sample(done, n_total)
+            bar.update(cfg.t_relax + min(sim.t, cfg.t_sim))
+            ck_due = outdir is not None and ckpt_stride and done % ckpt_stride == 0
+            if done % cfg.flush_every == 0 or done == n_total or ck_due:
+                flush()
+                if ck_due and done < n_total:
+                    _save_checkpoint(outdir / "checkpoint.bin", sim, done, part)
+    except SimulationError as e:
+        error = e
+        flush()
+    finally:
+        bar.close()
+
+    table = _finish(cfg, outdir, mem, meta)
+    if outdir is not None and error is None:
+        (outdir / "checkpoint.bin").unlink(missing_ok=True)
+        (outdir / "error.txt").unlink(missing_ok=True)
+    if error is not None:
+        if outdir is not None:
+            (outdir / "error.txt").write_text(str(error) + "\n")
+        raise error
+    return table
+
+
+def _save_checkpoint(path: Path, sim: Simulation, done: int, part: int) -> None:
+    head = json.dumps({"samples_done": done, "part": part, "t": sim.t,
+                       "version": __version__}).encode()
+    _atomic_write_bytes(path, len(head).to_bytes(8, "little") + head + sim.state_bytes())
+
+
+def _load_checkpoint(path: Path, sim: Simulation, cfg: Config) -> tuple[int, int]:
+    raw = path.read_bytes()
+    try:
+        n = int.from_bytes(raw[:8], "little")
+        head = json.loads(raw[8 : 8 + n])
+        body = raw[8 + n :]
+    except (ValueError, UnicodeDecodeError) as e:
+        raise CheckpointError(f"checkpoint: {path} is corrupt ({e})") from None
+    sim.load_state(body)
+    return int(head["samples_done"]), int(head["part"])
+
+
+def _finish(cfg: Config, outdir: Path | None, mem: dict[str, list[pa.Table]],
+            meta: dict[bytes, bytes]) -> pa.Table:
+    """Merge parts into the final files with a fixed row-group size (so the bytes do not
+    depend on where a run was interrupted)."""
+    n = cfg.n_droplets
+    rg = {"trajectory": cfg.flush_every * n, "profiles": cfg.flush_every * cfg.L,
+          "overlap": None, "snapshots": None}
+    tables: dict[str, pa.Table] = {}
+    for k in KINDS:
+        if outdir is not None:
+            files = sorted((outdir / "parts").glob(f"{k}-*.parquet"))
+            parts = [pq.read_table(f) for f in files]
+        else:
+            parts = mem[k]
+        if not parts:
+            continue
+        tab = pa.concat_tables(parts).combine_chunks()
+        tab = tab.replace_schema_metadata(meta)
+        tables[k] = tab
+        if outdir is not None:
+            _atomic_write_table(outdir / f"{k}.parquet", tab, rg[k])
+    if outdir is not None:
+        shutil.rmtree(outdir / "parts", ignore_errors=True)
+    if "trajectory" not in tables:
+        from .schema import empty_trajectory
+
+        return empty_trajectory().replace_schema_metadata(meta)
+    return tables["trajectory"]

@@ -1,0 +1,143 @@
+"""Interactive access to the engine: a Simulation can be relaxed, stepped, sampled and
+inspected (fields as numpy arrays)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from . import _rustdrops
+from .config import Config
+
+
+class Simulation:
+    """One scene: N droplet fields on co-moving subdomains in a Poiseuille channel.
+
+    The constructor places the droplets (sharp discs at ``config.centers`` or at random from
+    ``config.seed``); call :meth:`relax` for the Pe = 0 relaxation, then :meth:`advance` or
+    :meth:`sample`. Time ``t`` counts from the moment the flow is switched on.
+    """
+
+    def __init__(self, config: Config | None = None, **overrides: Any) -> None:
+        cfg = config if config is not None else Config()
+        if overrides:
+            cfg = cfg.replace(**overrides)
+        self.config = cfg
+        self._e = _rustdrops.Engine(
+            cfg.engine_params(),
+            list(cfg.centers) if cfg.centers is not None else [],
+            list(cfg.frozen),
+            cfg.packing_fraction,
+            cfg.seed,
+            cfg.threads,
+        )
+
+    # ------------------------------------------------------------------ state
+    @property
+    def n(self) -> int:
+        """Number of droplets."""
+        return self._e.n
+
+    @property
+    def t(self) -> float:
+        """Time since the flow was switched on (time units)."""
+        return self._e.time
+
+    @property
+    def step_count(self) -> int:
+        return self._e.step
+
+    @property
+    def threads(self) -> int:
+        return self._e.threads
+
+    @property
+    def box_shape(self) -> tuple[int, int]:
+        """(rows, columns) of every droplet's subdomain."""
+        return self._e.box_shape
+
+    def derived(self) -> dict[str, Any]:
+        """alpha, kappa, sigma, V, vmax, dt_bound and the box size."""
+        return dict(self._e.derived())
+
+    # ------------------------------------------------------------------ time stepping
+    def relax(self, t: float | None = None) -> None:
+        """Relax at Pe = 0 for ``t`` time units (default ``config.t_relax``)."""
+        self._e.relax(self.config.t_relax if t is None else float(t))
+
+    def advance(self, t: float) -> None:
+        """Advance ``t`` time units with the flow on."""
+        self._e.advance(float(t))
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` time steps of size dt with the flow on."""
+        self._e.advance_steps(int(n))
+
+    def set_Pe(self, Pe: float) -> None:
+        self._e.set_pe(float(Pe))
+        self.config = self.config.replace(Pe=float(Pe))
+
+    def sample(self, count: int = 1, every: int | None = None) -> pa.Table:
+        """Take ``count`` trajectory samples ``every`` time units apart (default
+        ``config.sample_every``); the state ends at the sample time after the last one."""
+        every = self.config.sample_every if every is None else int(every)
+        rb, _ = self._e.run_samples(int(count), every, 0, 1)
+        return pa.Table.from_batches([rb])
+
+    def sample_with_profiles(
+        self, count: int, every: int, overlap_stride: int = 0, overlap_dy: int = 2
+    ) -> tuple[pa.RecordBatch, dict[str, np.ndarray]]:
+        """As :meth:`sample`, also returning the momentum/density profiles and, every
+        ``overlap_stride`` samples, the overlap profiles."""
+        rb, extra = self._e.run_samples(int(count), int(every), int(overlap_stride),
+                                        int(overlap_dy))
+        return rb, dict(extra)
+
+    # ------------------------------------------------------------------ inspection
+    def observe(self) -> pa.Table:
+        """Centre of mass (body-weighted), mass, area and shape moments of every droplet now."""
+        return pa.Table.from_batches([self._e.observe()])
+
+    def box_field(self, i: int) -> tuple[np.ndarray, tuple[int, int]]:
+        """Droplet ``i``'s subdomain field (rows = y) and its origin (ox, oy) in lattice sites;
+        ``ox`` is unwrapped (continuous across the periodic seam)."""
+        return self._e.box_field(int(i))
+
+    def set_box_field(self, i: int, data: np.ndarray) -> None:
+        a = np.ascontiguousarray(data, dtype=np.float64)
+        if a.shape != self.box_shape:
+            raise ValueError(f"field must have shape {self.box_shape}, got {a.shape}")
+        self._e.set_box_field(int(i), a.ravel().tolist())
+
+    def field(self, i: int) -> np.ndarray:
+        """Droplet ``i``'s field on the global (L, Lx) grid, zero outside its subdomain."""
+        return self._e.global_field(int(i))
+
+    def fields(self) -> np.ndarray:
+        """All droplet fields on the global grid, shape (N, L, Lx)."""
+        return np.stack([self.field(i) for i in range(self.n)])
+
+    def h(self) -> np.ndarray:
+        """h = sum_i phi_i^2 on the global grid."""
+        return self._e.h_q()[0]
+
+    def overlap_density(self) -> np.ndarray:
+        """eps * sum_{i<j} phi_i^2 phi_j^2 on the global grid."""
+        h, q = self._e.h_q()
+        return 0.5 * self.config.eps * (h * h - q)
+
+    def composite(self) -> tuple[np.ndarray, np.ndarray]:
+        """(label, phi_max): index of the dominant droplet per site (-1: none) and its phi."""
+        return self._e.composite()
+
+    def frozen(self) -> list[bool]:
+        return list(self._e.frozen())
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_bytes(self) -> bytes:
+        return self._e.to_bytes()
+
+    def load_state(self, data: bytes) -> None:
+        self._e.load_bytes(data)
