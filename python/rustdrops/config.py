@@ -66,9 +66,9 @@ class Config:
     frozen: list[int] = field(default_factory=list)
     threads: int = 0
     # --- outputs
-    overlap_every: int = 0
+    overlap_every: int | None = None
     overlap_dy: int = 2
-    snapshot_every: int = 0
+    snapshot_every: int | None = None
     flush_every: int = 100
     checkpoint_every: int = 0
 
@@ -162,7 +162,7 @@ class Config:
             raise ConfigError(f"threads: must be in [0, 1024] (0 = all cores), got {self.threads}",
                               "threads")
         for key in ("overlap_every", "snapshot_every", "checkpoint_every"):
-            v = getattr(self, key)
+            v = getattr(self, key + "_") if key != "checkpoint_every" else self.checkpoint_every
             if v < 0 or (v > 0 and v % self.sample_every):
                 raise ConfigError(
                     f"{key}: must be 0 (off) or a positive multiple of sample_every = "
@@ -199,6 +199,16 @@ class Config:
     @property
     def Lx_(self) -> int:
         return self.L if self.Lx is None else self.Lx
+
+    @property
+    def overlap_every_(self) -> int:
+        """Overlap profiles every this many time units (default 10 samples; 0 = off)."""
+        return 10 * self.sample_every if self.overlap_every is None else self.overlap_every
+
+    @property
+    def snapshot_every_(self) -> int:
+        """Field snapshots every this many time units (default 10 samples; 0 = off)."""
+        return 10 * self.sample_every if self.snapshot_every is None else self.snapshot_every
 
     @property
     def dt_(self) -> float:
@@ -325,7 +335,7 @@ _KINDS = {
     "threads": "int", "overlap_every": "int", "overlap_dy": "int", "snapshot_every": "int",
     "flush_every": "int", "checkpoint_every": "int",
 }
-_OPTIONAL = {"Lx", "dt", "L_sub", "centers"}
+_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every"}
 _DESC = {"int": "an integer", "float": "a number", "str": "a string", "centers": "pairs",
          "intlist": "integers"}
 

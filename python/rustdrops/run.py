@@ -136,8 +136,8 @@ def run(
     cfg = config if config is not None else Config()
     outdir = Path(out) if out is not None else None
     n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
-    snap_stride = cfg.snapshot_every // cfg.sample_every if cfg.snapshot_every else 0
-    ovl_stride = cfg.overlap_every // cfg.sample_every if cfg.overlap_every else 0
+    snap_stride = cfg.snapshot_every_ // cfg.sample_every
+    ovl_stride = cfg.overlap_every_ // cfg.sample_every
     ckpt_stride = cfg.checkpoint_every // cfg.sample_every if cfg.checkpoint_every else 0
 
     sim = Simulation(cfg)

@@ -1,0 +1,49 @@
+"""``rustdrops run``: run one scene to a directory."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .config import Config
+
+DEFAULT_SCENE = """The default scene (no CONFIG): the paper's L = 128 channel at packing fraction 0.67
+(55 droplets, R = 8, xi = 2, eps = 0.05, M = 0.1), d = 0.5, Pe = 2 (Pe*d = 1, inside the
+paper's self-pinned range), Cahn-Hilliard dynamics, t_relax = 1e4 and t_sim = 1e5 time units
+sampled every 100 (about a minute on 2 cores)."""
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="run one scene and write DIR/trajectory.parquet and DIR/config.toml",
+        description="Run one scene. Writes DIR/trajectory.parquet (one row per droplet per "
+        "sample), DIR/profiles.parquet, DIR/config.toml and, if enabled, overlap.parquet, "
+        "snapshots.parquet and checkpoint.bin.\n\n" + DEFAULT_SCENE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("config", nargs="?", help="TOML file with config keys (default: the "
+                   "default scene)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config key (TOML value syntax; repeatable), "
+                   "e.g. --set Pe=4 --set dynamics=allen-cahn")
+    p.add_argument("--out", required=True, type=Path, help="run directory to write")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from DIR/checkpoint.bin (needs checkpoint_every > 0)")
+    p.add_argument("--threads", type=int, default=None,
+                   help="engine threads (overrides the config's 'threads'; 0 = all cores)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .run import run
+
+    cfg = Config.load(args.config) if args.config else Config()
+    if args.threads is not None:
+        args.overrides.append(f"threads={args.threads}")
+    cfg = cfg.with_overrides(args.overrides)
+    table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False)
+    print(f"wrote {args.out / 'trajectory.parquet'} ({table.num_rows} rows, "
+          f"{cfg.n_droplets} droplets)")
+    return 0
