@@ -1,0 +1,492 @@
+"""Parameter sweeps: a grid (or list) of configurations, each run in its own hive-style
+directory, executed on Dask (an embedded LocalCluster, a running scheduler, or SLURM).
+
+A sweep file (TOML)::
+
+    [base]                      # config keys shared by every point
+    L = 128
+    t_relax = 2000
+    t_sim = 20000
+    sample_every = 20
+
+    [grid]                      # cartesian product, keys in this order
+    seed = [0, 1, 2]
+
+    [[points]]                  # optional: explicit sub-grids, each a cartesian product of
+    d = 0.1                     # its own list values; combined with every [grid] combination
+    Pe = [1.0, 2.0, 4.0]
+
+    [analysis]
+    t_eq = 5000                 # passed to rustdrops.observables.analyze
+
+    [sweep]                     # optional
+    layout = ["d", "Pe", "seed"]   # directory key order (default: points keys, then grid keys)
+    checkpoint_every = 2000        # default: about a tenth of t_sim
+
+    [cluster]                   # optional: SLURM via dask_jobqueue (pip install 'rustdrops[slurm]')
+    type = "slurm"
+    queue = "compute"
+    cores = 32                  # cores per job = simulations per job (one thread each)
+    memory = "64GB"
+    walltime = "04:00:00"
+    jobs = 4
+    account = "myproject"       # optional; also job_extra_directives = ["--qos=long"]
+
+Each point runs in ``OUT/d=0.1/Pe=2.0/seed=0/`` (the varying keys, values formatted from the
+validated config: floats as Python's shortest round-trip repr, so ``2.0`` not ``2``), holding
+``trajectory.parquet``, ``config.toml`` and ``observables.parquet``. The hive keys are also
+written as columns of ``observables.parquet`` with the config's own types, so
+``polars.scan_parquet("OUT/**/observables.parquet", hive_partitioning=True)`` reads the whole
+sweep as one table without dtype clashes (polars takes a column from the file when the file has
+it). ``OUT/sweep_status.parquet`` lists every point's status, time and error.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import time
+import tomllib
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .config import _KINDS, Config
+from .errors import ConfigError
+
+SECTIONS = ("base", "grid", "points", "analysis", "sweep", "cluster")
+LIST_KEYS = ("centers", "frozen")  # list-valued config keys: only in [base]
+CONFIG_KEYS = tuple(f.name for f in fields(Config))
+OBSERVABLES = "observables.parquet"
+STATUS = "sweep_status.parquet"
+
+
+# ---------------------------------------------------------------------------- the sweep file
+@dataclass
+class SweepSpec:
+    """A parsed sweep file."""
+
+    base: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, list[Any]] = field(default_factory=dict)
+    points: list[dict[str, Any]] = field(default_factory=list)
+    analysis: dict[str, Any] = field(default_factory=dict)
+    sweep: dict[str, Any] = field(default_factory=dict)
+    cluster: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SweepSpec:
+        for k in data:
+            if k not in SECTIONS:
+                raise ConfigError(f"sweep: unknown section [{k}] (allowed: "
+                                  f"{', '.join(SECTIONS)})", k)
+        spec = cls(
+            base=dict(data.get("base", {})),
+            grid={k: (list(v) if isinstance(v, list) else [v])
+                  for k, v in data.get("grid", {}).items()},
+            points=[dict(p) for p in data.get("points", [])],
+            analysis=dict(data.get("analysis", {})),
+            sweep=dict(data.get("sweep", {})),
+            cluster=dict(data.get("cluster", {})),
+        )
+        spec._check()
+        return spec
+
+    @classmethod
+    def load(cls, path: str | Path) -> SweepSpec:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"sweep: file {str(p)!r} not found", "sweep")
+        try:
+            data = tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"sweep: {p} is not valid TOML: {e}", "sweep") from None
+        return cls.from_dict(data)
+
+    def _check(self) -> None:
+        for where, keys in (("base", self.base), ("grid", self.grid),
+                            *((f"points[{i}]", p) for i, p in enumerate(self.points))):
+            for k in keys:
+                if k not in CONFIG_KEYS:
+                    raise ConfigError(f"{where}.{k}: unknown config key", k)
+                if where != "base" and k in LIST_KEYS:
+                    raise ConfigError(f"{where}.{k}: list-valued keys can only be set in [base]",
+                                      k)
+        for k, v in self.grid.items():
+            if not v:
+                raise ConfigError(f"grid.{k}: empty list of values", k)
+        for k in self.analysis:
+            if k not in ("t_eq",):
+                raise ConfigError(f"analysis.{k}: unknown key (allowed: t_eq)", k)
+        for k in self.sweep:
+            if k not in ("layout", "checkpoint_every", "threads"):
+                raise ConfigError(f"sweep.{k}: unknown key (allowed: layout, checkpoint_every, "
+                                  "threads)", k)
+
+    @property
+    def t_eq(self) -> float | None:
+        v = self.analysis.get("t_eq")
+        return None if v is None else float(v)
+
+
+@dataclass
+class Point:
+    """One configuration of a sweep and where it runs."""
+
+    values: dict[str, Any]  # the hive keys and their (validated) values, in layout order
+    config: Config
+    relpath: str  # e.g. "d=0.1/Pe=2.0/seed=0"
+
+
+def format_value(key: str, v: Any) -> str:
+    """A value as it appears in a directory name: the same string for the same config value."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if _KINDS.get(key) == "float" or isinstance(v, float):
+        return repr(float(v))
+    if isinstance(v, int):
+        return str(v)
+    s = str(v)
+    if not s or any(c in s for c in "/=\\") or s.startswith("."):
+        raise ConfigError(f"{key}: value {s!r} cannot be used in a directory name", key)
+    return s
+
+
+def _product(d: dict[str, Any]) -> list[dict[str, Any]]:
+    keys = list(d)
+    vals = [v if isinstance(v, list) else [v] for v in d.values()]
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*vals)]
+
+
+def expand(spec: SweepSpec) -> list[Point]:
+    """All points of a sweep, in a stable order, duplicates removed."""
+    grid = _product(spec.grid) if spec.grid else [{}]
+    pts = [c for p in spec.points for c in _product(p)] if spec.points else [{}]
+    combos = [{**p, **g} for p in pts for g in grid]
+    order: list[str] = []
+    for p in spec.points:
+        order += [k for k in p if k not in order]
+    order += [k for k in spec.grid if k not in order]
+    layout = list(spec.sweep.get("layout", order))
+    missing = [k for k in order if k not in layout]
+    if missing:
+        raise ConfigError(f"sweep.layout: must list every varying key; missing {missing}",
+                          "layout")
+    out: list[Point] = []
+    seen: set[str] = set()
+    for combo in combos:
+        data = {**spec.base, **combo}
+        if "threads" in spec.sweep:
+            data["threads"] = spec.sweep["threads"]
+        try:
+            cfg = Config.from_dict(data)
+        except ConfigError as e:
+            where = ", ".join(f"{k}={v!r}" for k, v in combo.items())
+            raise ConfigError(f"point ({where}): {e}", e.key) from None
+        if cfg.checkpoint_every == 0:
+            ck = spec.sweep.get("checkpoint_every")
+            if ck is None:  # about ten checkpoints per run, so a killed point loses little
+                ck = max(1, round(cfg.t_sim / 10 / cfg.sample_every)) * cfg.sample_every
+            cfg = cfg.replace(checkpoint_every=int(ck))
+        values = {k: getattr(cfg, k) for k in layout}
+        rel = "/".join(f"{k}={format_value(k, v)}" for k, v in values.items()) or "point"
+        if rel in seen:
+            continue
+        seen.add(rel)
+        out.append(Point(values, cfg, rel))
+    return out
+
+
+# ---------------------------------------------------------------------------- one point
+def point_state(run_dir: Path) -> str:
+    """'done' (observables present), 'analyse' (trajectory finished, no observables),
+    'resume' (a checkpoint or parts left by a killed run), 'failed' or 'new'."""
+    if (run_dir / OBSERVABLES).is_file():
+        return "done"
+    if (run_dir / "checkpoint.bin").is_file() or (run_dir / "parts").is_dir():
+        return "resume"
+    if (run_dir / "trajectory.parquet").is_file():
+        return "analyse"
+    if (run_dir / "error.txt").is_file():
+        return "failed"
+    return "new"
+
+
+def _comparable(cfg: Config) -> dict[str, Any]:
+    d = cfg.to_dict()
+    d.pop("threads", None)  # does not change the results
+    return d
+
+
+def _arrow_type(key: str) -> pa.DataType:
+    return {"float": pa.float64(), "int": pa.int64(), "str": pa.string()}.get(
+        _KINDS.get(key, "str"), pa.string())
+
+
+def harmonise(path: Path, values: dict[str, Any]) -> None:
+    """Write the hive keys into observables.parquet with the config's types, so a hive scan of
+    the sweep sees one dtype per column (polars takes the file's column over the path's)."""
+    tab = pq.read_table(path)
+    changed = False
+    for k, v in values.items():
+        typ = _arrow_type(k)
+        col = pa.array([v] * tab.num_rows, type=typ)
+        if k in tab.column_names:
+            i = tab.column_names.index(k)
+            if tab.schema.field(i).type == typ and tab.column(i).to_pylist() == col.to_pylist():
+                continue
+            tab = tab.set_column(i, k, col)
+        else:
+            tab = tab.append_column(k, col)
+        changed = True
+    if changed:
+        tmp = path.with_name(path.name + ".tmp")
+        pq.write_table(tab, tmp)
+        os.replace(tmp, path)
+
+
+def _fallback_observables(run_dir: Path, cfg: Config, t_eq: float | None) -> dict[str, Any]:
+    """Used only while rustdrops.observables is missing: <V_par> (mean over droplets and
+    t >= t_eq of vx / V) and gamma2 (excess kurtosis of the speeds |v|/V)."""
+    from scipy.stats import kurtosis
+
+    traj = pq.read_table(run_dir / "trajectory.parquet", columns=["t", "vx", "vy"])
+    t0 = cfg.t_sim / 2 if t_eq is None else t_eq
+    keep = traj.column("t").to_numpy() >= t0
+    vx = traj.column("vx").to_numpy()[keep] / cfg.V
+    speed = np.hypot(vx, traj.column("vy").to_numpy()[keep] / cfg.V)
+    return {"V_par": float(np.mean(vx)) if len(vx) else math.nan,
+            "V": float(np.mean(speed)) if len(speed) else math.nan,
+            "gamma2": float(kurtosis(speed)) if len(speed) > 3 else math.nan,
+            "t_eq": float(t0), "observables_source": "sweep-fallback"}
+
+
+def analyse_point(run_dir: Path, cfg: Config, values: dict[str, Any],
+                  t_eq: float | None) -> dict[str, Any]:
+    """Write run_dir/observables.parquet (rustdrops.observables.analyze when it exists) and
+    return its scalars."""
+    try:
+        from .observables import analyze  # type: ignore[attr-defined]
+    except ImportError:
+        analyze = None
+    out = run_dir / OBSERVABLES
+    if analyze is not None:
+        res = analyze(run_dir, t_eq=t_eq)
+        if not out.is_file():  # contract: analyze writes it; be tolerant
+            _write_row(out, cfg, dict(res))
+    else:
+        _write_row(out, cfg, _fallback_observables(run_dir, cfg, t_eq))
+    harmonise(out, values)
+    row = pq.read_table(out).slice(0, 1).to_pylist()[0]
+    return {k: row.get(k) for k in ("V_par", "gamma2", "Psi_prime") if k in row}
+
+
+def _write_row(path: Path, cfg: Config, obs: dict[str, Any]) -> None:
+    row: dict[str, Any] = {}
+    for k, v in cfg.to_dict().items():
+        row[k] = json.dumps(v) if isinstance(v, list) else v
+    row.update({k: v for k, v in obs.items() if np.isscalar(v) or v is None})
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(pa.Table.from_pylist([row]), tmp)
+    os.replace(tmp, path)
+
+
+def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
+              t_eq: float | None, reanalyse: bool = False) -> dict[str, Any]:
+    """Run (or resume) one point and analyse it. Runs on a Dask worker; never raises: a
+    failure is written to run_dir/error.txt and returned."""
+    from .run import run
+
+    d = Path(run_dir)
+    t0 = time.monotonic()
+    res: dict[str, Any] = {"path": run_dir, "status": "failed", "seconds": 0.0, "error": ""}
+    try:
+        cfg = Config.from_dict(cfg_dict)
+        d.mkdir(parents=True, exist_ok=True)
+        old = d / "config.toml"
+        if old.is_file() and _comparable(Config.load(old)) != _comparable(cfg):
+            raise ConfigError(f"{d}: holds a run with a different config; remove it or use "
+                              "another --out", "config")
+        state = point_state(d)
+        if state == "done" and not reanalyse:
+            res.update(status="skipped")
+            return res
+        if state != "done" or not (d / "trajectory.parquet").is_file():
+            run(cfg, d, resume=True)
+        res.update(analyse_point(d, cfg, values, t_eq))
+        (d / "error.txt").unlink(missing_ok=True)
+        res["status"] = "resumed" if state == "resume" else "done"
+    except Exception as e:  # recorded, so that the other points go on
+        res["error"] = f"{type(e).__name__}: {e}"
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            (d / "error.txt").write_text(traceback.format_exc())
+        except OSError:
+            pass
+    res["seconds"] = time.monotonic() - t0
+    return res
+
+
+# ---------------------------------------------------------------------------- cost
+def site_updates(cfg: Config) -> float:
+    """N droplets x L_sub^2 x time steps (relaxation included)."""
+    steps = math.ceil((cfg.t_relax + cfg.t_sim) / cfg.dt_)
+    return float(cfg.n_droplets * cfg.L_sub_**2 * steps)
+
+
+def measure_rate(cfg: Config, seconds: float = 0.5) -> float:
+    """Site-updates per second of one single-threaded simulation of this scene."""
+    from .simulation import Simulation
+
+    sim = Simulation(cfg.replace(threads=1))
+    n = 4
+    while True:
+        t0 = time.perf_counter()
+        sim.step(n)
+        el = time.perf_counter() - t0
+        if el > seconds or n > 1 << 20:
+            return cfg.n_droplets * cfg.L_sub_**2 * n / el
+        n *= 2
+
+
+# ---------------------------------------------------------------------------- clusters
+def make_client(scheduler: str | None, workers: int | None, cluster: dict[str, Any],
+                log: Callable[[str], None] = print) -> tuple[Any, Any]:
+    """(client, cluster-or-None). Embedded LocalCluster by default: one process per worker,
+    one thread each (each simulation also runs with threads = 1, so cores are not
+    oversubscribed)."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    if cluster:
+        kind = cluster.get("type", "slurm")
+        if kind != "slurm":
+            raise ConfigError(f"cluster.type: only 'slurm' is supported, got {kind!r}", "cluster")
+        try:
+            from dask_jobqueue import SLURMCluster
+        except ImportError:
+            raise ConfigError("cluster: dask_jobqueue is not installed (pip install "
+                              "'rustdrops[slurm]')", "cluster") from None
+        opts = {k: v for k, v in cluster.items() if k not in ("type", "jobs")}
+        cores = int(opts.get("cores", 1))
+        opts.setdefault("processes", cores)  # one single-threaded simulation per core
+        opts.setdefault("memory", f"{2 * cores}GB")
+        c = SLURMCluster(**opts)
+        c.scale(jobs=int(cluster.get("jobs", 1)))
+        log(f"SLURM cluster: {cluster.get('jobs', 1)} job(s) x {cores} cores; "
+            f"job script:\n{c.job_script()}")
+        return Client(c), c
+    n = workers or os.cpu_count() or 1
+    c = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                     dashboard_address=None, host="127.0.0.1")
+    return Client(c), c
+
+
+# ---------------------------------------------------------------------------- driver
+def write_status(out: Path, points: list[Point], results: dict[str, dict[str, Any]]) -> None:
+    rows = []
+    for p in points:
+        r = results.get(p.relpath, {})
+        rows.append({"path": p.relpath, **{k: format_value(k, v) for k, v in p.values.items()},
+                     "status": r.get("status", point_state(out / p.relpath)),
+                     "seconds": float(r.get("seconds", math.nan)),
+                     "error": r.get("error", "")})
+    tmp = out / (STATUS + ".tmp")
+    pq.write_table(pa.Table.from_pylist(rows), tmp)
+    os.replace(tmp, out / STATUS)
+
+
+def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
+            rate: float | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """List the points with their state and estimated cost; returns the totals."""
+    points = expand(spec)
+    todo = [p for p in points if point_state(out / p.relpath) != "done"]
+    if rate is None and todo:
+        rate = measure_rate(todo[0].config)
+    total = 0.0
+    for p in points:
+        st = point_state(out / p.relpath)
+        su = site_updates(p.config)
+        if st != "done":
+            total += su
+        log(f"  {p.relpath:40s} {st:8s} N={p.config.n_droplets:4d} dt={p.config.dt_:g} "
+            f"site-updates={su:.2e}")
+    n = workers or os.cpu_count() or 1
+    secs = total / rate if rate else 0.0
+    log(f"{len(points)} points, {len(todo)} to run: {total:.3e} site-updates"
+        + (f"; at {rate:.3g} site-updates/s per core (measured) about {secs:.0f} core-s, "
+           f"{secs / min(n, max(len(todo), 1)):.0f} s on {n} worker(s)" if todo else ""))
+    return {"points": len(points), "todo": len(todo), "site_updates": total, "rate": rate,
+            "core_seconds": secs}
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
+              workers: int | None = None, reanalyse: bool = False,
+              log: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
+    """Run every unfinished point on Dask; returns {relpath: result}. Failed points are
+    recorded (error.txt and sweep_status.parquet) and do not stop the others."""
+    from dask.distributed import as_completed
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    points = expand(spec)
+    results: dict[str, dict[str, Any]] = {}
+    todo: list[Point] = []
+    for p in points:
+        if point_state(out / p.relpath) == "done" and not reanalyse:
+            results[p.relpath] = {"path": p.relpath, "status": "skipped", "seconds": 0.0,
+                                  "error": ""}
+        else:
+            todo.append(p)
+    log(f"sweep: {len(points)} points, {len(points) - len(todo)} finished, "
+        f"{len(todo)} to run -> {out}")
+    write_status(out, points, results)
+    if not todo:
+        return results
+    local = not scheduler and not spec.cluster
+    client, cluster = make_client(scheduler, workers if local else None, spec.cluster, log)
+    try:
+        futs = {}
+        for p in todo:
+            cfg = p.config if not local else p.config.replace(threads=1)
+            f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
+                              spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False)
+            futs[f] = p
+        t0 = time.monotonic()
+        for k, f in enumerate(as_completed(futs), 1):
+            p = futs[f]
+            try:
+                r = f.result()
+            except Exception as e:  # the worker died (killed, out of memory)
+                r = {"path": str(out / p.relpath), "status": "failed", "seconds": math.nan,
+                     "error": f"{type(e).__name__}: {e}"}
+            results[p.relpath] = r
+            extra = ", ".join(f"{n}={r[n]:.4g}" for n in ("V_par", "gamma2")
+                              if isinstance(r.get(n), float))
+            msg = r["error"] if r["status"] == "failed" else extra
+            log(f"[{k}/{len(todo)}] {p.relpath} {r['status']} ({r['seconds']:.1f} s) {msg}  "
+                f"elapsed {time.monotonic() - t0:.0f} s")
+            write_status(out, points, results)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    failed = [r for r in results.values() if r["status"] == "failed"]
+    if failed:
+        log(f"sweep: {len(failed)} point(s) failed; see {out / STATUS} and their error.txt")
+    return results
+
+
+def load_results(out: str | Path) -> Any:
+    """The sweep as one polars DataFrame (one row per point with observables)."""
+    import polars as pl
+
+    return pl.scan_parquet(str(Path(out) / "**" / OBSERVABLES), hive_partitioning=True).collect()
