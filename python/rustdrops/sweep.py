@@ -386,7 +386,7 @@ def make_client(scheduler: str | None, workers: int | None, cluster: dict[str, A
         return Client(c), c
     n = workers or os.cpu_count() or 1
     c = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                     dashboard_address=None, host="127.0.0.1")
+                     dashboard_address=":0", host="127.0.0.1")
     return Client(c), c
 
 

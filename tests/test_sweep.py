@@ -1,0 +1,262 @@
+"""Sweeps (on a real Dask LocalCluster), the phase-boundary finder with its bootstrap, and the
+finite-size-scaling fit."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+from rustdrops import Config
+from rustdrops.cli import main
+from rustdrops.errors import ConfigError
+from rustdrops.phase import (
+    boundaries,
+    find_crossing,
+    fit_power_law,
+    fss_fit,
+    fss_residual,
+    pe_d_mean,
+)
+from rustdrops.run import run
+from rustdrops.sweep import (
+    SweepSpec,
+    dry_run,
+    expand,
+    format_value,
+    harmonise,
+    load_results,
+    point_state,
+    run_sweep,
+    site_updates,
+)
+
+TINY = {"L": 48, "t_relax": 50, "t_sim": 200, "sample_every": 10}
+
+
+# ---------------------------------------------------------------------------- layout
+def test_expand_layout_formatting_and_dedupe() -> None:
+    spec = SweepSpec.from_dict({
+        "base": TINY,
+        "grid": {"seed": [0, 1]},
+        "points": [{"d": 0.1, "Pe": [1, 2.5]}, {"d": 1, "Pe": 3}, {"d": 0.1, "Pe": 1.0}],
+    })
+    pts = expand(spec)
+    rels = [p.relpath for p in pts]
+    # points keys first, then grid keys; floats always as their repr (int-valued too)
+    assert rels == ["d=0.1/Pe=1.0/seed=0", "d=0.1/Pe=1.0/seed=1", "d=0.1/Pe=2.5/seed=0",
+                    "d=0.1/Pe=2.5/seed=1", "d=1.0/Pe=3.0/seed=0", "d=1.0/Pe=3.0/seed=1"]
+    assert all(p.config.checkpoint_every > 0 for p in pts)  # killed points can resume
+    assert format_value("L", 64) == "64" and format_value("eps", 1e-5) == "1e-05"
+    spec2 = SweepSpec.from_dict({"base": TINY, "grid": {"Pe": [1, 2], "d": [0.5]},
+                                 "sweep": {"layout": ["d", "Pe"]}})
+    assert expand(spec2)[0].relpath == "d=0.5/Pe=1.0"
+    with pytest.raises(ConfigError, match="unknown config key"):
+        SweepSpec.from_dict({"grid": {"Pee": [1]}})
+    with pytest.raises(ConfigError, match="only be set in"):
+        SweepSpec.from_dict({"grid": {"frozen": [[0]]}})
+    with pytest.raises(ConfigError, match="point"):
+        expand(SweepSpec.from_dict({"base": TINY, "grid": {"d": [-1.0]}}))
+    assert site_updates(pts[0].config) == pts[0].config.n_droplets * pts[0].config.L_sub_**2 \
+        * math.ceil(250 / pts[0].config.dt_)
+
+
+def test_hive_scan_has_one_dtype_per_column(tmp_path: Path) -> None:
+    # an observables file whose hive columns have other types than the path implies (an int
+    # Pe, a string seed) is harmonised to the config's types; then one scan reads all
+    for pe, seed in ((2.0, 0), (2.5, 1)):
+        d = tmp_path / f"Pe={format_value('Pe', pe)}" / f"seed={seed}"
+        d.mkdir(parents=True)
+        f = d / "observables.parquet"
+        pq.write_table(pa.table({"Pe": [int(pe)], "seed": [str(seed)], "V_par": [0.1]}), f)
+        harmonise(f, {"Pe": pe, "seed": seed})
+    df = load_results(tmp_path)
+    assert df.schema["Pe"] == pl.Float64 and df.schema["seed"] == pl.Int64
+    assert sorted(df["Pe"].to_list()) == [2.0, 2.5]
+
+
+# ---------------------------------------------------------------------------- end to end
+KILL_SCRIPT = """
+import os, signal, sys
+from rustdrops import Config
+from rustdrops.run import run
+cfg = Config.load(sys.argv[1])
+stride = cfg.checkpoint_every // cfg.sample_every
+def bomb(done, total):
+    if done == 2 * stride + 1:  # after the second checkpoint: a real kill -9 mid-run
+        os.kill(os.getpid(), signal.SIGKILL)
+run(cfg, sys.argv[2], on_sample=bomb)
+"""
+
+
+def test_sweep_end_to_end_on_localcluster_with_kill_and_resume(tmp_path: Path) -> None:
+    spec = SweepSpec.from_dict({
+        "base": {**TINY, "checkpoint_every": 40},
+        "grid": {"d": [0.5, 1.0], "Pe": [2.0, 4.0]},
+        "analysis": {"t_eq": 50},
+    })
+    out = tmp_path / "sweep"
+    pts = {p.relpath: p for p in expand(spec)}
+    killed = pts["d=0.5/Pe=2.0"]
+    kdir = out / killed.relpath
+    kdir.mkdir(parents=True)
+    cfgfile = tmp_path / "killed.toml"
+    killed.config.replace(threads=1).save(cfgfile)
+    proc = subprocess.run([sys.executable, "-c", KILL_SCRIPT, str(cfgfile), str(kdir)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == -9, proc.stderr
+    assert (kdir / "checkpoint.bin").is_file() and not (kdir / "trajectory.parquet").exists()
+    assert point_state(kdir) == "resume"
+    # a point whose directory holds another run fails, and must not stop the others
+    bad = out / "d=1.0/Pe=4.0"
+    bad.mkdir(parents=True)
+    Config(**TINY, d=1.0, Pe=4.0, seed=7).save(bad / "config.toml")
+
+    logs: list[str] = []
+    assert dry_run(spec, out, workers=2, rate=1e8, log=logs.append)["todo"] == 4
+    res = run_sweep(spec, out, workers=2, log=logs.append)
+    assert res["d=0.5/Pe=2.0"]["status"] == "resumed"
+    assert res["d=0.5/Pe=4.0"]["status"] == "done" and res["d=1.0/Pe=2.0"]["status"] == "done"
+    assert res["d=1.0/Pe=4.0"]["status"] == "failed"
+    assert "different config" in (bad / "error.txt").read_text()
+    assert any("[4/4]" in s for s in logs)
+    status = pl.read_parquet(out / "sweep_status.parquet")
+    assert status.filter(pl.col("path") == "d=1.0/Pe=4.0")["status"][0] == "failed"
+
+    # the resumed trajectory equals an uninterrupted run's
+    ref = run(killed.config.replace(threads=1), tmp_path / "ref")
+    got = pq.read_table(kdir / "trajectory.parquet")
+    assert got.equals(ref)
+
+    df = load_results(out).sort("d", "Pe")
+    assert df.height == 3
+    assert df.schema["d"] == pl.Float64 and df.schema["Pe"] == pl.Float64
+    assert df.select("d", "Pe").rows() == [(0.5, 2.0), (0.5, 4.0), (1.0, 2.0)]
+    # no stuck regime in this model: droplets move with a fraction of the flow
+    assert (df["V_par"] / df["Pe"]).min() > 0.3
+    # re-running skips the finished points and does not start a cluster for them
+    (bad / "config.toml").unlink()
+    (bad / "error.txt").unlink()
+    again = run_sweep(spec, out, workers=1, log=logs.append)
+    assert [again[k]["status"] for k in sorted(again)] == ["skipped", "skipped", "skipped",
+                                                           "done"]
+
+
+def test_cli_sweep_dry_run_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                      ) -> None:
+    f = tmp_path / "s.toml"
+    f.write_text(textwrap.dedent("""
+        [base]
+        L = 48
+        t_relax = 50
+        t_sim = 100
+        sample_every = 10
+        [grid]
+        Pe = [1.0, 2.0]
+    """))
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 0
+    o = capsys.readouterr().out
+    assert "Pe=1.0" in o and "site-updates" in o and "2 to run" in o
+    f.write_text("[grid]\nPee = [1.0]\n")
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 2
+    assert "error: grid.Pee: unknown config key" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------- boundaries
+def test_find_crossing_interpolates_and_takes_last_crossing() -> None:
+    pe = [1.0, 2.0, 4.0, 8.0]
+    assert find_crossing(pe, [0.0, 1.0, 3.0, 7.0], 2.0) == pytest.approx(3.0)
+    # unsorted input, decreasing observable
+    assert find_crossing([4.0, 1.0, 2.0], [0.5, 3.0, 2.0], 1.0) == pytest.approx(10 / 3)
+    # rises, falls back, rises again: "remains above with increasing Pe" -> last crossing
+    assert find_crossing(pe, [0.0, 2.0, 0.0, 2.0], 1.0) == pytest.approx(6.0)
+    assert math.isnan(find_crossing(pe, [0.0, 0.1, 0.2, 0.3], 1.0))
+    assert find_crossing([1.0, 4.0], [0.0, 2.0], 1.0, log_pe=True) == pytest.approx(2.0)
+
+
+def test_bootstrap_boundaries_recover_known_crossings() -> None:
+    rng = np.random.default_rng(1)
+    ds, pes, obs = [], [], []
+    truth = {d: 0.39 / d for d in (0.1, 0.5, 1.0, 3.0)}
+    for d, pc in truth.items():
+        for pe in pc * np.array([0.25, 0.5, 0.8, 1.25, 2.0, 4.0]):
+            for _ in range(8):  # seeds: observable linear in Pe plus seed-to-seed noise
+                ds.append(d)
+                pes.append(pe)
+                obs.append(1e-3 * (pe / pc) + rng.normal(0, 2e-4))
+    bs = boundaries(ds, pes, obs, threshold=1e-3, n_boot=500, seed=0)
+    for b in bs:
+        pc = truth[b.d]
+        assert b.n_valid == 500
+        assert 0 < b.Pe_err < 0.2 * pc
+        assert abs(b.Pe - pc) < 3 * b.Pe_err + 0.02 * pc
+    m, e, n = pe_d_mean(bs)
+    assert n == 4 and abs(m - 0.39) < 0.05
+    A, b = fit_power_law([x.d for x in bs], [x.Pe for x in bs])
+    assert b == pytest.approx(1.0, abs=0.1)
+    # one seed per point: the bootstrap has nothing to resample
+    one = boundaries([1.0] * 3, [1.0, 2.0, 3.0], [0.0, 1.0, 2.0], 0.5, n_boot=20)
+    assert one[0].Pe == pytest.approx(1.5) and one[0].Pe_err == 0.0
+
+
+# ---------------------------------------------------------------------------- FSS
+def test_fss_fit_recovers_known_exponents() -> None:
+    pc, nu, zeta = 0.76, 0.5, 0.2
+    L, P, S = [], [], []
+    for Lv in (32.0, 64.0, 128.0):
+        pe = pc * (1 + np.linspace(-0.5, 0.5, 15))
+        x = (pe / pc - 1) * Lv**nu
+        L += [Lv] * len(pe)
+        P += list(pe)
+        S += list(Lv**zeta / (1 + np.exp(-x)))
+    sets = [(Lv, np.array(P[i * 15:(i + 1) * 15]), np.array(S[i * 15:(i + 1) * 15]))
+            for i, Lv in enumerate((32.0, 64.0, 128.0))]
+    assert fss_residual((pc, nu, zeta), sets) < fss_residual((pc * 1.05, nu, zeta), sets)
+    f = fss_fit(L, P, S, x0=(0.9, 0.7, 0.1), n_boot=4)
+    assert f.Pe_star == pytest.approx(pc, rel=0.01)
+    assert f.nu == pytest.approx(nu, abs=0.03)
+    assert f.zeta == pytest.approx(zeta, abs=0.02)
+    assert np.isfinite([f.Pe_star_err, f.nu_err, f.zeta_err]).all()
+
+
+def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    # a hive-layout sweep directory with known boundaries: V_par crosses 2.5e-3 at Pe d = 0.4
+    # and gamma2 crosses 1 at Pe d = 4
+    for d in (0.1, 1.0):
+        for x in (0.1, 0.2, 0.8, 2.0, 3.0, 5.0, 16.0):
+            pe = x / d
+            for seed in (0, 1):
+                run_dir = tmp_path / f"d={d!r}" / f"Pe={pe!r}" / f"seed={seed}"
+                run_dir.mkdir(parents=True)
+                v = 2.5e-3 * x / 0.4 * (1 + 0.01 * seed)
+                g = 1.0 * 4.0 / x
+                pq.write_table(pa.table({"d": [d], "Pe": [pe], "seed": [seed],
+                                         "V_par": [v], "gamma2": [g]}),
+                               run_dir / "observables.parquet")
+    assert main(["phase-diagram", str(tmp_path), "--bootstrap", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "mean Pe*d" in out
+    t = pl.read_parquet(tmp_path / "phase_boundaries.parquet")
+    y = t.filter(pl.col("boundary") == "yield")
+    s = t.filter(pl.col("boundary") == "string")
+    assert np.allclose(y["Pe_d"].to_numpy(), 0.4, rtol=0.02)
+    assert np.allclose(s["Pe_d"].to_numpy(), 4.25)  # linear interpolation of 4/x
+    assert (tmp_path / "phase_diagram.png").stat().st_size > 1000
+    assert (tmp_path / "Pe_star.png").is_file()
+
+
+@pytest.mark.skipif(os.environ.get("RUSTDROPS_SLURM_TEST") is None,
+                    reason="needs a SLURM cluster")
+def test_slurm_cluster_section_is_accepted() -> None:  # pragma: no cover
+    spec = SweepSpec.from_dict({"base": TINY, "cluster": {"queue": "debug", "cores": 2,
+                                                          "walltime": "00:10:00", "jobs": 1}})
+    assert spec.cluster["cores"] == 2
