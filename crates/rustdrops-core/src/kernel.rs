@@ -167,15 +167,16 @@ fn update_ac<const C4: bool>(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[
             let delta = 1.0 - area / k.a0;
             (-4.0 * k.mu_area * delta / (k.a0 * PHI0 * PHI0), 0.0)
         }
-        AreaConstraint::Lagrange => {
-            let lam = if sums.g > 0.0 {
-                (sums.adv / m - sums.mu) / sums.g
-            } else {
-                0.0
-            };
-            (0.0, lam)
-        }
+        AreaConstraint::Lagrange => (0.0, (sums.adv / m - sums.mu) / sums.g),
         AreaConstraint::None => (0.0, 0.0),
+    };
+    // g = phi^2 (phi0 - phi)^2 vanishes on a sharp initial disc: spread the multiplier
+    // uniformly for that step instead (keeps the mass exact from the first step on)
+    let flat = k.area == AreaConstraint::Lagrange && sums.g <= 1e-300;
+    let (lam, gflat) = if flat {
+        ((sums.adv / m - sums.mu) / (geo.w * geo.h) as f64, 1.0)
+    } else {
+        (lam, 0.0)
     };
     for r in 0..geo.h {
         let base = (r + PAD) * s;
@@ -187,7 +188,8 @@ fn update_ac<const C4: bool>(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[
             let j = c + PAD;
             let p = mid[j];
             let q = p * (PHI0 - p);
-            let rhs = -vy * ddx::<C4>(mid, j) - m * (mu[c] + cp * p + lam * q * q);
+            let g = if flat { gflat } else { q * q };
+            let rhs = -vy * ddx::<C4>(mid, j) - m * (mu[c] + cp * p + lam * g);
             out[c] = p + dt * rhs;
         }
         if geo.x_closed() {
