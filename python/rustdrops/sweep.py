@@ -486,7 +486,16 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
 
 
 def load_results(out: str | Path) -> Any:
-    """The sweep as one polars DataFrame (one row per point with observables)."""
+    """The sweep as one polars DataFrame (one row per point with observables).
+
+    One hive scan when every file has the same columns; when they differ (points analysed by
+    different versions of the observables), the files are read one by one and stacked, the
+    hive keys coming from the files themselves (see :func:`harmonise`)."""
     import polars as pl
 
-    return pl.scan_parquet(str(Path(out) / "**" / OBSERVABLES), hive_partitioning=True).collect()
+    pattern = str(Path(out) / "**" / OBSERVABLES)
+    try:
+        return pl.scan_parquet(pattern, hive_partitioning=True).collect()
+    except (pl.exceptions.SchemaError, pl.exceptions.ComputeError):
+        files = sorted(Path(out).glob(f"**/{OBSERVABLES}"))
+        return pl.concat([pl.read_parquet(f) for f in files], how="diagonal_relaxed")

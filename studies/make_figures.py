@@ -1,0 +1,193 @@
+"""Figures and tables of docs/reproduction.md from the study sweeps. Rerun (after the sweeps):
+
+    python3 studies/make_figures.py
+
+Writes docs/figures/*.png, studies/phase_diagram/results.parquet (one row per point, the
+observables), studies/phase_diagram/phase_boundaries.parquet, studies/rough_walls/results.parquet
+and prints the numbers quoted in the document.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import polars as pl  # noqa: E402
+from rustdrops.phase import (  # noqa: E402
+    phase_table,
+    plot_pe_star,
+    plot_phase_diagram,
+    write_boundaries,
+)
+from rustdrops.sweep import load_results  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+FIG = ROOT / "docs" / "figures"
+MAIN = ROOT / "studies" / "phase_diagram"
+WALLS = ROOT / "studies" / "rough_walls"
+SCALARS = ["d", "Pe", "seed", "dynamics", "area_constraint", "L", "t_relax", "t_sim", "t_eq",
+           "n_droplets", "V_par", "V_par_std", "V", "gamma2", "gamma2_vx", "gamma2_stderr",
+           "MSD_final", "dy_rms_final", "Psi_L", "Psi_6", "Psi_prime", "chi_final", "P_max",
+           "U_O_rough", "axis_ratio"]
+
+
+def results(runs: Path) -> pl.DataFrame:
+    df = load_results(runs)
+    return df.select([c for c in SCALARS if c in df.columns]).sort("d", "Pe")
+
+
+def flow_weighted(run_dir: Path, L: int, t_eq: float) -> float:
+    """<v_x>/v_max weighted by the steady droplet density profile (sum_i phi_i over x): what
+    the Cahn-Hilliard identity predicts for V_par / Pe when all droplets have equal mass."""
+    p = pl.read_parquet(run_dir / "profiles.parquet").filter(pl.col("t") >= t_eq)
+    prof = p.group_by("y").agg(pl.col("density").mean()).sort("y")
+    y = prof["y"].to_numpy()
+    rho = prof["density"].to_numpy()
+    return float(np.sum(rho * 4 * y * (L - y) / L**2) / np.sum(rho))
+
+
+def main() -> None:
+    FIG.mkdir(parents=True, exist_ok=True)
+    df = results(MAIN / "runs")
+    pred = []
+    for r in df.iter_rows(named=True):
+        rd = MAIN / "runs" / f"d={r['d']!r}" / f"Pe={r['Pe']!r}" / f"seed={r['seed']}"
+        pred.append(flow_weighted(rd, r["L"], r["t_eq"]))
+    df = df.with_columns(pl.Series("V_par_pred_over_Pe", pred),
+                         (pl.col("V_par") / pl.col("Pe")).alias("V_par_over_Pe"),
+                         (pl.col("Pe") * pl.col("d")).alias("Pe_d"))
+    df.write_parquet(MAIN / "results.parquet")
+    ds = sorted(df["d"].unique().to_list())
+    cmap = plt.get_cmap("viridis")
+    colours = {d: cmap(i / max(len(ds) - 1, 1)) for i, d in enumerate(ds)}
+
+    # --- V_par / Pe: no stuck regime
+    fig, ax = plt.subplots(figsize=(4.6, 3.4), dpi=150)
+    for d in ds:
+        s = df.filter(pl.col("d") == d)
+        ax.plot(s["Pe_d"], s["V_par_over_Pe"], "o-", ms=3, color=colours[d], label=f"d = {d:g}")
+        ax.plot(s["Pe_d"], s["V_par_pred_over_Pe"], "x", ms=4, color=colours[d])
+    ax.axhline(2 / 3, color="gray", ls="--", lw=0.8, label="2/3 (uniform density)")
+    ax.axvline(0.39, color="tab:blue", ls=":", lw=0.8, label="paper: stuck below Pe d = 0.39")
+    ax.set_xscale("log")
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("Pe d")
+    ax.set_ylabel(r"$\langle V_\parallel\rangle$ / Pe")
+    ax.set_title("o: measured; x: density-weighted flow (CH identity)", fontsize=7)
+    ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(FIG / "vpar_over_pe.png")
+    plt.close(fig)
+
+    # --- gamma2 and the structural / relative-motion observables
+    fig, axs = plt.subplots(2, 2, figsize=(7.2, 5.4), dpi=150, sharex=True)
+    for ax, col, lab in zip(axs.flat, ["gamma2", "dy_rms_final", "Psi_L", "Psi_prime"],
+                            [r"$\gamma_2$ of |v|", "transverse rms displacement (final)",
+                             r"$\Psi_L$", r"$\Psi'$"], strict=True):
+        for d in ds:
+            s = df.filter(pl.col("d") == d)
+            if col in s.columns:
+                ax.plot(s["Pe_d"], s[col], "o-", ms=3, color=colours[d], label=f"d = {d:g}")
+        ax.set_xscale("log")
+        ax.set_ylabel(lab)
+        ax.axvline(0.39, color="tab:blue", ls=":", lw=0.8)
+        ax.axvline(3.55, color="tab:red", ls=":", lw=0.8)
+    axs[0, 0].axhline(1.0, color="k", lw=0.6, ls="--")
+    axs[0, 0].plot([9.44 * 0.1, 47.1 * 0.1], [6.1, 0.6], "*", color="tab:red", ms=9,
+                   label="paper, d = 0.1")
+    axs[0, 0].legend(fontsize=6, ncol=2)
+    for ax in axs[1]:
+        ax.set_xlabel("Pe d")
+    fig.tight_layout()
+    fig.savefig(FIG / "gamma2_and_structure.png")
+    plt.close(fig)
+
+    # --- P(y) at the paper's three d = 0.5 points
+    fig, ax = plt.subplots(figsize=(4.2, 3.2), dpi=150)
+    for pe, col in ((0.62, "tab:blue"), (3.14, "tab:orange"), (15.7, "tab:red")):
+        f = MAIN / "runs" / "d=0.5" / f"Pe={pe!r}" / "seed=0" / "momentum_profile.parquet"
+        if f.is_file():
+            m = pl.read_parquet(f)
+            ax.plot(m["y"] / 128, m["P"] / m["P"].max(), color=col, label=f"Pe = {pe}")
+    yy = np.linspace(0, 1, 100)
+    ax.plot(yy, 4 * yy * (1 - yy), "k--", lw=0.8, label="parabola")
+    ax.set_xlabel("y / L")
+    ax.set_ylabel("P(y) / max")
+    ax.set_title("d = 0.5, L = 128 (paper Fig. 2f points)", fontsize=7)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(FIG / "momentum_profiles.png")
+    plt.close(fig)
+
+    # --- the phase diagram as the paper builds it, and with gamma2 only
+    res = phase_table(MAIN / "runs")
+    write_boundaries(res, MAIN / "phase_boundaries.parquet")
+    plot_phase_diagram(res, FIG / "phase_diagram.png",
+                       title="this model (CH), L = 128, 1 seed: paper's thresholds")
+    plot_pe_star(res, FIG / "pe_star.png")
+    with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_width_chars=200):
+        print(df.select("d", "Pe", "Pe_d", "V_par_over_Pe", "V_par_pred_over_Pe", "gamma2",
+                        "gamma2_vx", "Psi_L", "Psi_prime", "dy_rms_final", "chi_final"))
+    for name in ("yield", "string"):
+        r = res[name]
+        for b in r["boundaries"]:
+            print(f"{name} d={b.d:g}: Pe*={b.Pe:.4g} +- {b.Pe_err:.2g}  Pe*d={b.Pe * b.d:.3g}")
+        print(f"{name}: mean Pe*d = {r['Pe_d']}, power law (A, b) = {r['power_law']}")
+
+    walls()
+
+
+def walls() -> None:
+    runs = WALLS / "runs"
+    files = sorted(runs.glob("**/trajectory.parquet")) if runs.is_dir() else []
+    if not files:
+        return
+    fig, ax = plt.subplots(figsize=(5.0, 3.4), dpi=150)
+    rows = []
+    for f in files:
+        rd = f.parent
+        cfg = tomllib.loads((rd / "config.toml").read_text())
+        frozen = set(cfg.get("frozen", []))
+        V = cfg.get("M", 0.1) * cfg.get("eps", 0.05) / cfg["L"]
+        t = pl.read_parquet(f, columns=["t", "droplet", "vx"])
+        mob = t.filter(~pl.col("droplet").is_in(list(frozen)))
+        ts = mob.group_by("t").agg(pl.col("vx").mean()).sort("t")
+        # running mean over 2000 time units, so that the trend is visible through the noise
+        w = max(1, int(2000 / cfg["sample_every"]))
+        v = ts["vx"].to_numpy() / V / cfg["Pe"]
+        vs = np.convolve(v, np.ones(w) / w, mode="valid")
+        tt = ts["t"].to_numpy()[w - 1:]
+        lab = (f"{cfg['dynamics'][:2].upper()}"
+               f"{'-' + cfg['area_constraint'][:3] if cfg['dynamics'] == 'allen-cahn' else ''}"
+               f" Pe={cfg['Pe']:g}{' walls' if frozen else ' no walls'}")
+        ax.plot(tt, vs, lw=1, ls="-" if frozen else "--", label=lab)
+        half = ts["t"].to_numpy() >= cfg["t_sim"] / 2
+        last = ts["t"].to_numpy() >= 0.9 * cfg["t_sim"]
+        rows.append({"dynamics": cfg["dynamics"], "area_constraint": cfg["area_constraint"],
+                     "Pe": float(cfg["Pe"]), "Pe_d": float(cfg["Pe"]) * cfg["d"],
+                     "walls": bool(frozen), "t_sim": float(cfg["t_sim"]),
+                     "V_par_mobile_over_Pe_2nd_half": float(v[half].mean()),
+                     "V_par_mobile_over_Pe_last_10pct": float(v[last].mean()),
+                     "V_par_mobile_over_Pe_first_10pct": float(
+                         v[ts["t"].to_numpy() <= 0.1 * cfg["t_sim"]].mean())})
+    ax.set_xlabel("t")
+    ax.set_ylabel(r"mobile droplets' $V_\parallel$ / Pe (running mean)")
+    ax.set_ylim(bottom=min(0, ax.get_ylim()[0]))
+    ax.legend(fontsize=5, ncol=2)
+    ax.set_title("extension: rough walls of frozen droplets (d = 0.5, L = 128)", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(FIG / "rough_walls.png")
+    plt.close(fig)
+    tab = pl.DataFrame(rows).sort("walls", "dynamics", "area_constraint", "Pe")
+    tab.write_parquet(WALLS / "results.parquet")
+    with pl.Config(tbl_cols=-1, tbl_width_chars=200):
+        print(tab)
+
+
+if __name__ == "__main__":
+    main()
