@@ -53,7 +53,7 @@ class Config:
     L_sub: int | None = None
     dynamics: str = "cahn-hilliard"
     area_constraint: str = "penalty"
-    mu_area: float = 1.0
+    mu_area: float | None = None
     subdomain_bc: str = "periodic"
     laplacian: str = "5pt"
     advection: str = "central2"
@@ -177,6 +177,8 @@ class Config:
                               "flush_every")
         if self.d <= 0:
             raise ConfigError(f"d: must be finite and > 0, got {self.d}", "d")
+        if self.mu_area is not None and self.mu_area < 0:
+            raise ConfigError(f"mu_area: must be >= 0, got {self.mu_area}", "mu_area")
         if self.dt is not None and self.dt <= 0:
             raise ConfigError(f"dt: must be > 0, got {self.dt}", "dt")
         if self.L_sub is not None and self.L_sub < 1:
@@ -209,6 +211,13 @@ class Config:
     def snapshot_every_(self) -> int:
         """Field snapshots every this many time units (default 10 samples; 0 = off)."""
         return 10 * self.sample_every if self.snapshot_every is None else self.snapshot_every
+
+    @property
+    def mu_area_(self) -> float:
+        """Area-penalty strength; default 2000 alpha, which holds A_i = sum phi^2/phi0^2 of an
+        isolated Allen-Cahn droplet within about 1% of pi R^2 at every d (deficit ~ 17 alpha /
+        mu_area, measured; see docs/model.md)."""
+        return 2000.0 * self.alpha if self.mu_area is None else self.mu_area
 
     @property
     def dt_(self) -> float:
@@ -249,7 +258,7 @@ class Config:
             "L": self.L, "Lx": self.Lx_, "R": self.R, "xi": self.xi, "eps": self.eps,
             "M": self.M, "d": self.d, "Pe": self.Pe, "dt": self.dt_, "L_sub": self.L_sub_,
             "dynamics": self.dynamics, "area_constraint": self.area_constraint,
-            "mu_area": self.mu_area, "subdomain_bc": self.subdomain_bc,
+            "mu_area": self.mu_area_, "subdomain_bc": self.subdomain_bc,
             "laplacian": self.laplacian, "advection": self.advection,
         }
 
@@ -335,7 +344,7 @@ _KINDS = {
     "threads": "int", "overlap_every": "int", "overlap_dy": "int", "snapshot_every": "int",
     "flush_every": "int", "checkpoint_every": "int",
 }
-_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every"}
+_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every", "mu_area"}
 _DESC = {"int": "an integer", "float": "a number", "str": "a string", "centers": "pairs",
          "intlist": "integers"}
 
