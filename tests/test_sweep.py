@@ -4,7 +4,6 @@ finite-size-scaling fit."""
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 import textwrap
@@ -145,7 +144,12 @@ def test_sweep_end_to_end_on_localcluster_with_kill_and_resume(tmp_path: Path) -
     # re-running skips the finished points and does not start a cluster for them
     (bad / "config.toml").unlink()
     (bad / "error.txt").unlink()
-    again = run_sweep(spec, out, workers=1, log=logs.append)
+    # ... and joins a running scheduler given its address
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=":0") as ext:
+        again = run_sweep(spec, out, scheduler=ext.scheduler_address, log=logs.append)
     assert [again[k]["status"] for k in sorted(again)] == ["skipped", "skipped", "skipped",
                                                            "done"]
 
@@ -254,9 +258,17 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
     assert (tmp_path / "Pe_star.png").is_file()
 
 
-@pytest.mark.skipif(os.environ.get("RUSTDROPS_SLURM_TEST") is None,
-                    reason="needs a SLURM cluster")
-def test_slurm_cluster_section_is_accepted() -> None:  # pragma: no cover
-    spec = SweepSpec.from_dict({"base": TINY, "cluster": {"queue": "debug", "cores": 2,
-                                                          "walltime": "00:10:00", "jobs": 1}})
-    assert spec.cluster["cores"] == 2
+def test_slurm_section_builds_a_job_script() -> None:
+    pytest.importorskip("dask_jobqueue")
+    from rustdrops.sweep import slurm_cluster
+
+    c = slurm_cluster({"type": "slurm", "queue": "compute", "cores": 4, "memory": "8GB",
+                       "walltime": "01:00:00", "jobs": 2, "account": "proj"})
+    try:
+        script = c.job_script()
+    finally:
+        c.close()
+    assert "-p compute" in script and "-A proj" in script and "-t 01:00:00" in script
+    assert "--nthreads 1" in script and "--nworkers 4" in script  # one thread per simulation
+    with pytest.raises(ConfigError, match="only 'slurm'"):
+        slurm_cluster({"type": "pbs"})

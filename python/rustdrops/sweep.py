@@ -22,6 +22,7 @@ A sweep file (TOML)::
     [sweep]                     # optional
     layout = ["d", "Pe", "seed"]   # directory key order (default: points keys, then grid keys)
     checkpoint_every = 2000        # default: about a tenth of t_sim
+    threads = 1                    # engine threads per point (default 1: one per Dask worker)
 
     [cluster]                   # optional: SLURM via dask_jobqueue (pip install 'rustdrops[slurm]')
     type = "slurm"
@@ -357,6 +358,26 @@ def measure_rate(cfg: Config, seconds: float = 0.5) -> float:
 
 
 # ---------------------------------------------------------------------------- clusters
+def slurm_cluster(cluster: dict[str, Any]) -> Any:
+    """A dask_jobqueue.SLURMCluster (not yet scaled) from a sweep's [cluster] table: every
+    option except ``type`` and ``jobs`` is passed through; ``processes`` defaults to ``cores``
+    (one single-threaded simulation per core)."""
+    kind = cluster.get("type", "slurm")
+    if kind != "slurm":
+        raise ConfigError(f"cluster.type: only 'slurm' is supported, got {kind!r}", "cluster")
+    try:
+        from dask_jobqueue import SLURMCluster
+    except ImportError:
+        raise ConfigError("cluster: dask_jobqueue is not installed (pip install "
+                          "'rustdrops[slurm]')", "cluster") from None
+    opts = {k: v for k, v in cluster.items() if k not in ("type", "jobs")}
+    cores = int(opts.get("cores", 1))
+    opts.setdefault("cores", cores)
+    opts.setdefault("processes", cores)
+    opts.setdefault("memory", f"{2 * cores}GB")
+    return SLURMCluster(**opts)
+
+
 def make_client(scheduler: str | None, workers: int | None, cluster: dict[str, Any],
                 log: Callable[[str], None] = print) -> tuple[Any, Any]:
     """(client, cluster-or-None). Embedded LocalCluster by default: one process per worker,
@@ -367,22 +388,9 @@ def make_client(scheduler: str | None, workers: int | None, cluster: dict[str, A
     if scheduler:
         return Client(scheduler), None
     if cluster:
-        kind = cluster.get("type", "slurm")
-        if kind != "slurm":
-            raise ConfigError(f"cluster.type: only 'slurm' is supported, got {kind!r}", "cluster")
-        try:
-            from dask_jobqueue import SLURMCluster
-        except ImportError:
-            raise ConfigError("cluster: dask_jobqueue is not installed (pip install "
-                              "'rustdrops[slurm]')", "cluster") from None
-        opts = {k: v for k, v in cluster.items() if k not in ("type", "jobs")}
-        cores = int(opts.get("cores", 1))
-        opts.setdefault("processes", cores)  # one single-threaded simulation per core
-        opts.setdefault("memory", f"{2 * cores}GB")
-        c = SLURMCluster(**opts)
+        c = slurm_cluster(cluster)
+        log(f"SLURM cluster: {cluster.get('jobs', 1)} job(s); job script:\n{c.job_script()}")
         c.scale(jobs=int(cluster.get("jobs", 1)))
-        log(f"SLURM cluster: {cluster.get('jobs', 1)} job(s) x {cores} cores; "
-            f"job script:\n{c.job_script()}")
         return Client(c), c
     n = workers or os.cpu_count() or 1
     c = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
@@ -456,7 +464,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     try:
         futs = {}
         for p in todo:
-            cfg = p.config if not local else p.config.replace(threads=1)
+            # one single-threaded simulation per worker unless the sweep file says otherwise
+            cfg = p.config if "threads" in spec.sweep else p.config.replace(threads=1)
             f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
                               spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False)
             futs[f] = p
