@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 FIG = ROOT / "docs" / "figures"
 MAIN = ROOT / "studies" / "phase_diagram"
 WALLS = ROOT / "studies" / "rough_walls"
+FSS = ROOT / "studies" / "fss"
 SCALARS = ["d", "Pe", "seed", "dynamics", "area_constraint", "L", "t_relax", "t_sim", "t_eq",
            "n_droplets", "V_par", "V_par_std", "V", "gamma2", "gamma2_vx", "gamma2_stderr",
            "MSD_final", "dy_rms_final", "Psi_L", "Psi_6", "Psi_prime", "chi_final", "P_max",
@@ -140,6 +141,52 @@ def main() -> None:
         print(f"{name}: mean Pe*d = {r['Pe_d']}, power law (A, b) = {r['power_law']}")
 
     walls()
+    fss(df)
+
+
+def fss(main_df: pl.DataFrame) -> None:
+    """Psi'(Pe) at d = 0.5 for L = 64, 96 (studies/fss) and 128 (main study), and the fitted
+    collapse Psi' = L^zeta f((Pe/Pe* - 1) L^nu). Neutral starting points (not the paper's)."""
+    runs = FSS / "runs"
+    if not runs.is_dir() or not list(runs.glob("**/observables.parquet")):
+        return
+    small = load_results(runs).select("L", "Pe", "Psi_prime")
+    big = main_df.filter(pl.col("d") == 0.5).select("L", "Pe", "Psi_prime")
+    data = pl.concat([small, big], how="vertical_relaxed").drop_nulls().sort("L", "Pe")
+    data.write_parquet(FSS / "results.parquet")
+    if data["L"].n_unique() < 2:
+        return
+    from rustdrops.phase import fss_fit, fss_residual
+
+    L, pe, psi = (data[c].cast(float).to_numpy() for c in ("L", "Pe", "Psi_prime"))
+    best = None
+    for nu0 in (-1.5, -0.5, 0.5, 1.5):
+        f = fss_fit(L, pe, psi, x0=(1.0, nu0, 0.0), n_boot=30)
+        print(f"FSS start nu0={nu0}: {f}")
+        if best is None or f.residual < best.residual:
+            best = f
+    assert best is not None
+    sets = [(Lv, pe[L == Lv], psi[L == Lv]) for Lv in np.unique(L)]
+    r_flat = fss_residual((best.Pe_star, 0.0, 0.0), sets)  # no rescaling at all
+    print(f"FSS best: {best}; residual without rescaling (nu = zeta = 0): {r_flat:.4g}")
+    fig, axs = plt.subplots(1, 2, figsize=(7.0, 3.0), dpi=150)
+    for Lv in np.unique(L):
+        m = L == Lv
+        axs[0].plot(pe[m], psi[m], "o-", ms=3, label=f"L = {Lv:g}")
+        x = (pe[m] / best.Pe_star - 1) * Lv**best.nu
+        axs[1].plot(x, psi[m] * Lv ** (-best.zeta), "o", ms=3, label=f"L = {Lv:g}")
+    axs[0].set_xscale("log")
+    axs[0].set_xlabel("Pe")
+    axs[0].set_ylabel(r"$\Psi'$")
+    axs[0].legend(fontsize=6)
+    axs[1].set_xlabel(r"$(Pe/Pe^* - 1) L^{\nu}$")
+    axs[1].set_ylabel(r"$\Psi' L^{-\zeta}$")
+    axs[1].set_title(f"Pe* = {best.Pe_star:.3g}({best.Pe_star_err:.2g}), nu = {best.nu:.3g}"
+                     f"({best.nu_err:.2g}), zeta = {best.zeta:.3g}({best.zeta_err:.2g})",
+                     fontsize=6)
+    fig.tight_layout()
+    fig.savefig(FIG / "fss.png")
+    plt.close(fig)
 
 
 def walls() -> None:
