@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
+import tomli_w
 
 from . import __version__
 from .config import Config
@@ -55,8 +56,10 @@ def _atomic_write_table(path: Path, table: pa.Table, row_group_size: int | None 
 
 
 def metadata(config: Config) -> dict[bytes, bytes]:
+    # the thread count is not part of the physics: same bytes whatever it is
+    keys = {k: v for k, v in config.to_dict().items() if k != "threads"}
     return {
-        b"rustdrops.config": config.to_toml().encode(),
+        b"rustdrops.config": tomli_w.dumps(keys).encode(),
         b"rustdrops.seed": str(config.seed).encode(),
         b"rustdrops.version": __version__.encode(),
         b"rustdrops.L": str(config.L).encode(),

@@ -220,15 +220,18 @@ pub fn stability_bound(
     }
 }
 
-/// Default dt: the paper's table where d is tabulated; otherwise the largest of
-/// {1, 1/2, 1/4, 1/8, ...} below the explicit stability bound of the chosen dynamics.
+/// Default dt: the paper's table where d is tabulated and that dt is stable for the other
+/// parameters; otherwise the largest of {1, 1/2, 1/4, ...} below the explicit stability bound
+/// of the chosen dynamics.
 pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f64) -> f64 {
-    if let Some(dt) = table_dt(d) {
-        return dt;
-    }
     let alpha = eps / d;
     let kappa = alpha * xi * xi / 2.0;
     let bound = stability_bound(dynamics, alpha, kappa, eps, m, lam);
+    if let Some(dt) = table_dt(d) {
+        if dt <= bound {
+            return dt;
+        }
+    }
     let mut dt = 1.0;
     while dt > bound && dt > 1e-6 {
         dt *= 0.5;
