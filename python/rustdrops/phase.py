@@ -259,8 +259,10 @@ def plot_phase_diagram(res: dict[str, Any], path: Path, title: str = "") -> None
     stringlike = ~stuck & (c[s["observable"]] < s["threshold"])
     pinned = ~stuck & ~stringlike
     fig, ax = plt.subplots(figsize=(4.6, 3.8), dpi=150)
-    for mask, col, lab in ((stuck, "#3b5fc0", "stuck"), (pinned, "#f0a030", "self-pinned"),
-                           (stringlike, "#c03b3b", "string-like")):
+    yo, yt, so, st = y["observable"], y["threshold"], s["observable"], s["threshold"]
+    for mask, col, lab in ((stuck, "#3b5fc0", f"stuck ({yo} < {yt:g})"),
+                           (pinned, "#f0a030", f"self-pinned ({so} >= {st:g})"),
+                           (stringlike, "#c03b3b", f"string-like ({so} < {st:g})")):
         ax.scatter(c["d"][mask], c["Pe"][mask], s=18, c=col, label=lab, zorder=3,
                    edgecolors="k", linewidths=0.3)
     dd = np.geomspace(c["d"].min() / 1.3, c["d"].max() * 1.3, 50)
