@@ -110,5 +110,7 @@ def _movie(args: argparse.Namespace) -> int:
 
     if args.fps < 1 or args.max_frames < 1:
         raise ConfigError("--fps and --max-frames must be >= 1", "fps")
-    print(f"wrote {movie(args.dir, out=args.out, fps=args.fps, max_frames=args.max_frames, droplet=args.droplet, gif=args.gif)}")
+    path = movie(args.dir, out=args.out, fps=args.fps, max_frames=args.max_frames,
+                 droplet=args.droplet, gif=args.gif)
+    print(f"wrote {path}")
     return 0

@@ -11,8 +11,8 @@ geometric rules the paper leaves implicit (see docs/observables.md):
   make the triangulation's hull follow the walls, so the long spurious bonds a bare convex
   hull draws along a wall between droplets set back from it never form. A droplet bonded to
   its own mirror image has a Voronoi cell touching the wall: it is a *boundary* droplet;
-* **cutoff**: bonds longer than ``cutoff`` (the analysis uses ``4 R``, about 2.2 lattice spacings at packing fraction 0.67) are dropped as well
-  (a safety net for large voids).
+* **cutoff**: bonds longer than ``cutoff`` are dropped as well (a safety net for large voids;
+  the analysis uses ``4 R``, about 1.7 droplet spacings at packing fraction 0.67).
 """
 
 from __future__ import annotations

@@ -516,9 +516,9 @@ def analyze(
     st_keys = [k for k, s in zip(nr.keys, fst, strict=True) if s]
     chi, surv = neighbour_persistence(st_keys)
     dt_n = res["neighbour_stride"] * cfg.sample_every
+    n_t0 = np.maximum(len(st_keys) - np.arange(len(chi)), 1)  # start frames per lag
     _write(d / "chi.parquet", {"lag": np.arange(len(chi)) * float(dt_n), "chi": chi,
-                               "bonds_per_droplet": surv / np.maximum(len(st_keys) - np.arange(len(chi)), 1)
-                               / tr.n})
+                               "bonds_per_droplet": surv / n_t0 / tr.n})
     if len(chi) > 1:
         # lag at which chi first drops below 1/e (NaN if it never does)
         below = np.flatnonzero(chi < math.exp(-1))

@@ -268,8 +268,12 @@ def draw_snapshot(ax: plt.Axes, run_dir: Path, cfg: Config, row: int, positions:
     x = fr["x"].to_numpy() % cfg.Lx_
     y = fr["y"].to_numpy()
     b = delaunay_bonds(x, y, cfg.Lx_, cfg.L, cutoff=4.0 * cfg.R)
-    for i, j, dx, dy in zip(b.i, b.j, b.dx, b.dy, strict=True):
-        ax.plot([x[i], x[i] + dx], [y[i], y[i] + dy], color="0.35", lw=0.4, alpha=0.6)
+    # bonds as one line collection (crossing the seam: drawn from i towards its image of j)
+    from matplotlib.collections import LineCollection
+
+    seg = np.stack([np.column_stack([x[b.i], y[b.i]]),
+                    np.column_stack([x[b.i] + b.dx, y[b.i] + b.dy])], axis=1)
+    ax.add_collection(LineCollection(seg, colors="0.35", linewidths=0.4, alpha=0.6))
     z = b.coordination
     inner = ~b.boundary
     for k, mk, c, lb in ((5, "o", "tab:blue", "5-fold"), (7, "s", "tab:red", "7-fold")):
