@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -70,9 +72,19 @@ def trajectory_from_frame(df: pl.DataFrame, cfg: Config) -> Trajectory:
     do not hold every droplet (a run cut short mid-sample) are dropped."""
     if df.height == 0:
         raise ConfigError("trajectory: the table is empty", "trajectory")
-    df = df.sort(["t", "droplet"])
     ids = np.unique(df["droplet"].to_numpy())
     n = len(ids)
+    if df.height % n == 0:
+        # fast path: the engine writes complete frames in (t, droplet) order
+        T = df.height // n
+        tt = df["t"].to_numpy().reshape(T, n)
+        dd = df["droplet"].to_numpy().reshape(T, n)
+        if ((dd == ids[None, :]).all() and (tt == tt[:, :1]).all()
+                and (np.diff(tt[:, 0]) > 0).all()):
+            arrs = {c: df[c].to_numpy().astype(np.float64, copy=False).reshape(T, n)
+                    for c in _COLS}
+            return Trajectory(cfg=cfg, t=tt[:, 0].astype(np.float64), droplet=ids, **arrs)
+    df = df.sort(["t", "droplet"])
     counts = df.group_by("t", maintain_order=True).len()
     full = counts.filter(pl.col("len") == n)["t"]
     if len(full) < counts.height:
@@ -317,7 +329,8 @@ def neighbour_frames(T: int, max_frames: int | None) -> np.ndarray:
 
 
 def neighbour_observables(tr: Trajectory, frames: np.ndarray, *, cutoff: float | None = None,
-                          delta_cross: float | None = None) -> NeighbourResult:
+                          delta_cross: float | None = None, threads: int = 0
+                          ) -> NeighbourResult:
     """Delaunay bonds for each frame in ``frames`` and the bond-based observables."""
     cfg = tr.cfg
     cutoff = 4.0 * cfg.R if cutoff is None else cutoff
@@ -331,17 +344,24 @@ def neighbour_observables(tr: Trajectory, frames: np.ndarray, *, cutoff: float |
     zc = np.zeros(F)
     keys: list[np.ndarray] = []
     first = np.zeros(0, dtype=np.int64)
-    for m, f in enumerate(frames):
-        b = delaunay_bonds(tr.x[f], tr.y[f], cfg.Lx_, cfg.L, cutoff=cutoff)
-        psi6[m] = bond_order(b).mean()
-        psip[m] = velocity_alignment(b, tr.vx[f], tr.vy[f])
-        dmask, n57[m] = defects(b)
-        nd[m] = int(dmask.sum())
-        zc[m] = b.coordination.mean()
-        out = np.abs(b.dy) > delta_cross
-        keys.append(b.i[out] * n + b.j[out])
-        if m == 0:
-            first = np.flatnonzero(dmask)
+
+    def bonds(f: int) -> Bonds:
+        return delaunay_bonds(tr.x[f], tr.y[f], cfg.Lx_, cfg.L, cutoff=cutoff)
+
+    # qhull runs outside the GIL for part of its work: a few threads help a little
+    workers = max(1, min(threads if threads else (os.cpu_count() or 1), 8))
+    with ThreadPoolExecutor(workers) as ex:
+        all_bonds = ex.map(bonds, [int(f) for f in frames])
+        for m, (f, b) in enumerate(zip(frames, all_bonds, strict=True)):
+            psi6[m] = bond_order(b).mean()
+            psip[m] = velocity_alignment(b, tr.vx[f], tr.vy[f])
+            dmask, n57[m] = defects(b)
+            nd[m] = int(dmask.sum())
+            zc[m] = b.coordination.mean()
+            out = np.abs(b.dy) > delta_cross
+            keys.append(b.i[out] * n + b.j[out])
+            if m == 0:
+                first = np.flatnonzero(dmask)
     return NeighbourResult(np.asarray(frames), psi6, psip, nd, n57, zc, keys, first)
 
 
