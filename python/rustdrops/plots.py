@@ -276,15 +276,20 @@ def draw_snapshot(ax: plt.Axes, run_dir: Path, cfg: Config, row: int, positions:
     ax.add_collection(LineCollection(seg, colors="0.35", linewidths=0.4, alpha=0.6))
     z = b.coordination
     inner = ~b.boundary
+    # marker sizes follow the droplet size on screen (points^2; 72 points per inch)
+    bbox = ax.get_window_extent()
+    r_pt = cfg.R * bbox.width / cfg.Lx_ * 72.0 / ax.figure.dpi
+    s_def = float(np.clip((1.0 * r_pt) ** 2, 9.0, 120.0))
+    s_star = float(np.clip((2.2 * r_pt) ** 2, 60.0, 300.0))
     for k, mk, c, lb in ((5, "o", "tab:blue", "5-fold"), (7, "s", "tab:red", "7-fold")):
         s = inner & (z == k)
-        ax.scatter(x[s], y[s], s=40, marker=mk, facecolors="none", edgecolors=c, lw=1.5,
+        ax.scatter(x[s], y[s], s=s_def, marker=mk, facecolors="none", edgecolors=c, lw=1.5,
                    label=lb)
     o = inner & (z != 5) & (z != 7) & (z != 6)
     if o.any():
-        ax.scatter(x[o], y[o], s=40, marker="x", color="k", lw=1.2, label="other defect")
+        ax.scatter(x[o], y[o], s=s_def, marker="x", color="k", lw=1.2, label="other defect")
     if droplet is not None:
-        ax.scatter([x[droplet]], [y[droplet]], s=260, marker="*", color="red",
+        ax.scatter([x[droplet]], [y[droplet]], s=s_star, marker="*", color="red",
                    edgecolors="k", lw=0.6, zorder=5, label=f"droplet {droplet}")
     ax.set_xlim(0, cfg.Lx_)
     ax.set_ylim(0, cfg.L)
