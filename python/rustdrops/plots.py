@@ -144,6 +144,7 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
     # (f) P(y), Fig 2f
     mp = _read(d, "momentum_profile")
     fig, ax = _panel()
+    ax.set_position((0.12, 0.12, 0.74, 0.76))  # room for the right-hand axis label
     if mp is not None:
         ax.plot(mp["y"], mp["P"], color="tab:green", lw=1.2, label="P(y)")
         yy = np.linspace(0, cfg.L, 200)
