@@ -8,9 +8,8 @@ import math
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from reference import Reference, disc_fields
-
 import rustdrops
+from reference import Reference, disc_fields
 from rustdrops import Config, Simulation
 
 

@@ -7,10 +7,10 @@ from pathlib import Path
 
 from .config import Config
 
-DEFAULT_SCENE = """The default scene (no CONFIG): the paper's L = 128 channel at packing fraction 0.67
-(55 droplets, R = 8, xi = 2, eps = 0.05, M = 0.1), d = 0.5, Pe = 2 (Pe*d = 1, inside the
-paper's self-pinned range), Cahn-Hilliard dynamics, t_relax = 1e4 and t_sim = 1e5 time units
-sampled every 100 (about a minute on 2 cores)."""
+DEFAULT_SCENE = """The default scene (no CONFIG): the paper's L = 128 channel at
+packing fraction 0.67 (55 droplets, R = 8, xi = 2, eps = 0.05, M = 0.1), d = 0.5, Pe = 2
+(Pe*d = 1, inside the paper's self-pinned range), Cahn-Hilliard dynamics, t_relax = 1e4 and
+t_sim = 1e5 time units sampled every 100 (about a minute on 2 cores)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:

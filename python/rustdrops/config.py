@@ -94,7 +94,8 @@ class Config:
                     else:
                         raise ConfigError(f"{f.name}: must be an integer, got {v!r}", f.name)
                 if abs(v) > 2**62:
-                    raise ConfigError(f"{f.name}: must be below 2**62 in magnitude, got {v}", f.name)
+                    raise ConfigError(f"{f.name}: must be below 2**62 in magnitude, got {v}",
+                                      f.name)
             elif kind == "float":
                 if isinstance(v, bool) or not isinstance(v, int | float):
                     raise ConfigError(f"{f.name}: must be a number, got {v!r}", f.name)
@@ -126,6 +127,21 @@ class Config:
                 self.frozen = sorted(set(vals))
 
     def _check_ranges(self) -> None:
+        # checks that must precede anything derived (divisions, unsigned engine types)
+        for key in ("R", "xi", "eps", "M", "d"):
+            v = getattr(self, key)
+            if not v > 0:
+                raise ConfigError(f"{key}: must be finite and > 0, got {v}", key)
+        for key in ("R", "xi"):
+            v = getattr(self, key)
+            if v > 1e4:
+                raise ConfigError(f"{key}: must be <= 1e4 lattice units, got {v}", key)
+        for key in ("L", "Lx", "L_sub"):
+            v = getattr(self, key)
+            if v is not None and not 1 <= v <= 65536:
+                raise ConfigError(f"{key}: must be in [1, 65536], got {v}", key)
+        if self.Pe < 0:
+            raise ConfigError(f"Pe: must be finite and >= 0, got {self.Pe}", "Pe")
         for key, allowed in (
             ("dynamics", DYNAMICS),
             ("area_constraint", AREA_CONSTRAINTS),
