@@ -15,6 +15,7 @@ from rustdrops.cli import main
 from rustdrops.neighbours import delaunay_bonds, triangular_lattice
 from rustdrops.observables import (
     Trajectory,
+    average_runs,
     axis_ratio,
     bond_order,
     centre_of_mass_velocity,
@@ -22,6 +23,7 @@ from rustdrops.observables import (
     excess_kurtosis,
     is_yielded,
     kurtosis_stderr,
+    lane_bottom,
     laning,
     load_overlap,
     msd,
@@ -251,6 +253,13 @@ def test_overlap_of_a_known_pair(tmp_path: Path) -> None:
     assert overlap_profile(by0, O, 0, R).max() == 0.0
 
 
+def test_lane_bottom_default_slice() -> None:
+    rng = np.random.default_rng(2)
+    y = np.r_[rng.normal(40.3, 0.3, 300), rng.uniform(0, 128, 100)]
+    assert lane_bottom(y, 128, R, 2) == 32  # centre 40 minus R, on the 2-row bin grid
+    assert lane_bottom(np.full(10, 3.0), 128, R, 2) == 0  # kept inside the channel
+
+
 # ----------------------------------------------------------------------------- end to end
 
 
@@ -275,6 +284,10 @@ def test_end_to_end_run_analyze_plot_snapshot_movie(tmp_path: Path, capsys) -> N
     lhs = mp["P"].sum() * cfg.Lx_ * cfg.V
     rhs = tr.group_by("t").agg((pl.col("vx") * pl.col("mass") * 2.0).sum())["vx"].mean()
     assert lhs == pytest.approx(rhs, rel=0.02)
+    # averages over runs (the same run twice: same mean, zero spread)
+    avg = average_runs([d, d])
+    assert avg["V_par"][0] == pytest.approx(r["V_par"]) and avg["V_par"][1] == 0.0
+    assert avg["yielded"][0] == float(r["yielded"])
     for f in ("timeseries", "msd", "chi", "velocity_pdf", "momentum_profile",
               "overlap_potential", "overlap_kymograph", "tracks"):
         assert (d / f"{f}.parquet").stat().st_size > 0, f

@@ -484,6 +484,10 @@ def analyze(
         raise ConfigError(f"t_eq: must be finite, got {t_eq}", "t_eq")
     st = steady(tr.t, t_eq)
     res: dict[str, Any] = _config_columns(cfg)
+    nan = float("nan")
+    # columns that some runs cannot fill stay NaN, so every run has the same schema
+    res.update(chi_tau=nan, chi_final=nan, P_max=nan, overlap_y0=nan, U_O_mean=nan,
+               U_O_rough=nan)
 
     # --- velocities
     vpar_t, v_t = centre_of_mass_velocity(tr.vx, tr.vy, V)
@@ -545,8 +549,8 @@ def analyze(
         res["chi_tau"] = float(below[0] * dt_n) if len(below) else float("nan")
         res["chi_final"] = float(chi[-1])
 
-    nan = np.full(tr.n_frames, np.nan)
-    cols = {k: nan.copy() for k in ("Psi_6", "Psi_prime", "n_defects", "n_57_pairs")}
+    cols = {k: np.full(tr.n_frames, np.nan)
+            for k in ("Psi_6", "Psi_prime", "n_defects", "n_57_pairs")}
     cols["Psi_6"][frames] = np.abs(nr.psi6)
     cols["Psi_prime"][frames] = np.abs(nr.psi_prime)
     cols["n_defects"][frames] = nr.n_defects
