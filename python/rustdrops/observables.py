@@ -498,6 +498,7 @@ def analyze(
         t_eq=t_eq, n_samples=tr.n_frames, n_steady=int(st.sum()),
         V_par=float(vpar_t[st].mean()), V_par_std=float(vpar_t[st].std()),
         V=float(v_t[st].mean()),
+        V_par_lattice=float(vpar_t[st].mean() * V),  # the same in lattice units / time unit
         gamma2=excess_kurtosis(speed), gamma2_vx=excess_kurtosis(vx_st),
         gamma2_stderr=kurtosis_stderr(n_v),
     )
