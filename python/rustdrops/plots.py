@@ -16,6 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import polars as pl  # noqa: E402
+import pyarrow as pa  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from .config import Config  # noqa: E402
@@ -231,10 +233,12 @@ def _snapshot_rows(d: Path) -> tuple[np.ndarray, pl.DataFrame]:
     return df["t"].to_numpy(), df
 
 
-def _decode(d: Path, row: int, cfg: Config) -> tuple[float, np.ndarray, np.ndarray]:
-    import pyarrow.parquet as pq
+def _snapshot_table(d: Path) -> pa.Table:
+    return pq.read_table(d / "snapshots.parquet")
 
-    tab = pq.read_table(d / "snapshots.parquet").slice(row, 1)
+
+def _decode(table: pa.Table, row: int, cfg: Config) -> tuple[float, np.ndarray, np.ndarray]:
+    tab = table.slice(row, 1)
     t = float(tab["t"][0].as_py())
     lab = np.asarray(tab["label"].combine_chunks().flatten().to_numpy(), dtype=np.int64)
     q = np.asarray(tab["phi"].combine_chunks().flatten().to_numpy(), dtype=np.float64)
@@ -257,10 +261,11 @@ def field_image(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return rgb
 
 
-def draw_snapshot(ax: plt.Axes, run_dir: Path, cfg: Config, row: int, positions: pl.DataFrame,
-                  droplet: int | None) -> float:
-    """Draw one snapshot (fields, outlines, Delaunay bonds, defects, reference droplet)."""
-    t, lab, phi = _decode(run_dir, row, cfg)
+def draw_snapshot(ax: plt.Axes, table: pa.Table, cfg: Config, row: int,
+                  positions: pl.DataFrame, droplet: int | None) -> float:
+    """Draw snapshot ``row`` of the snapshots ``table`` (fields, outlines, Delaunay bonds,
+    defects, reference droplet)."""
+    t, lab, phi = _decode(table, row, cfg)
     ax.imshow(field_image(lab, phi), origin="lower", extent=(0, cfg.Lx_, 0, cfg.L),
               interpolation="nearest")
     times = positions["t"].unique().sort().to_numpy()
@@ -319,7 +324,7 @@ def snapshot(run_dir: str | Path, t: float, *, droplet: int | None = 0,
     w, h = snapshot_size(cfg)
     fig = plt.figure(figsize=(w / DPI, h / DPI), dpi=DPI)
     ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
-    tt = draw_snapshot(ax, d, cfg, row, _positions(d), droplet)
+    tt = draw_snapshot(ax, _snapshot_table(d), cfg, row, _positions(d), droplet)
     if out is None:
         (d / "plots").mkdir(exist_ok=True)
         out = d / "plots" / f"snapshot_t{tt:g}.png"
@@ -337,6 +342,7 @@ def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
     times, _ = _snapshot_rows(d)
     rows = np.arange(len(times))[:: max(1, math.ceil(len(times) / max(1, max_frames)))]
     pos = _positions(d)
+    table = _snapshot_table(d)
     w, h = snapshot_size(cfg)
     fig = plt.figure(figsize=(w / DPI, h / DPI), dpi=DPI)
     ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
@@ -344,7 +350,7 @@ def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
     def frames():
         for r in rows:
             ax.clear()
-            draw_snapshot(ax, d, cfg, int(r), pos, droplet)
+            draw_snapshot(ax, table, cfg, int(r), pos, droplet)
             fig.canvas.draw()
             yield np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
