@@ -435,7 +435,10 @@ def _config_columns(cfg: Config) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in cfg.to_dict().items():
         out[k] = json.dumps(v) if isinstance(v, list | tuple) else v
-    out["Lx"] = cfg.Lx_
+    # derived keys resolved, so every run has the same columns
+    out.update(Lx=cfg.Lx_, dt=cfg.dt_, L_sub=cfg.L_sub_, overlap_every=cfg.overlap_every_,
+               snapshot_every=cfg.snapshot_every_)
+    out.setdefault("centers", "")
     out["n_droplets"] = cfg.n_droplets
     out["V_unit"] = cfg.V
     return out
