@@ -5,6 +5,10 @@
 //!   mu_i = alpha phi (phi - phi0/2 ... ) = alpha (phi^3 - 1.5 phi0 phi^2 + 0.5 phi0^2 phi)
 //!          - kappa lap phi + 2 eps phi (h - phi^2)
 
+// The inner loops index several equal-length slices by one counter on purpose: that is the form
+// LLVM vectorises without bounds checks.
+#![allow(clippy::needless_range_loop)]
+
 use crate::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, PHI0};
 use crate::subdomain::{fill_ghosts, Geom, Subdomain, PAD};
 
@@ -43,24 +47,87 @@ impl Coeffs {
     }
 }
 
-#[inline(always)]
-fn lap<const NINE: bool>(up: &[f64], mid: &[f64], dn: &[f64], j: usize) -> f64 {
-    if NINE {
-        // pairs are grouped so that a mirror in y gives the same bits
-        let nn = (up[j] + dn[j]) + (mid[j - 1] + mid[j + 1]);
-        let dd = (up[j - 1] + up[j + 1]) + (dn[j - 1] + dn[j + 1]);
-        (2.0 / 3.0) * nn + (1.0 / 6.0) * dd - (10.0 / 3.0) * mid[j]
-    } else {
-        (up[j] + dn[j]) + (mid[j - 1] + mid[j + 1]) - 4.0 * mid[j]
-    }
+/// Shifted views of one padded row neighbourhood, each exactly `w` long, so that the inner loops
+/// index them with `i < w` and the compiler drops every bounds check and vectorises.
+struct Rows<'a> {
+    c: &'a [f64],
+    l: &'a [f64],
+    r: &'a [f64],
+    l2: &'a [f64],
+    r2: &'a [f64],
+    u: &'a [f64],
+    d: &'a [f64],
+    ul: &'a [f64],
+    ur: &'a [f64],
+    dl: &'a [f64],
+    dr: &'a [f64],
 }
 
-#[inline(always)]
-fn ddx<const C4: bool>(mid: &[f64], j: usize) -> f64 {
-    if C4 {
-        (8.0 * (mid[j + 1] - mid[j - 1]) - (mid[j + 2] - mid[j - 2])) * (1.0 / 12.0)
-    } else {
-        0.5 * (mid[j + 1] - mid[j - 1])
+impl<'a> Rows<'a> {
+    /// Views around interior row `row` (0-based) of a padded array `a` with stride `s`.
+    #[inline(always)]
+    fn new(a: &'a [f64], s: usize, w: usize, row: usize) -> Self {
+        Self::seg(a, s, row, 0, w)
+    }
+
+    /// As `new`, for the `w` interior columns starting at column `c0`.
+    #[inline(always)]
+    fn seg(a: &'a [f64], s: usize, row: usize, c0: usize, w: usize) -> Self {
+        let i = (row + PAD) * s + PAD + c0;
+        Rows {
+            c: &a[i..][..w],
+            l: &a[i - 1..][..w],
+            r: &a[i + 1..][..w],
+            l2: &a[i - 2..][..w],
+            r2: &a[i + 2..][..w],
+            u: &a[i - s..][..w],
+            d: &a[i + s..][..w],
+            ul: &a[i - s - 1..][..w],
+            ur: &a[i - s + 1..][..w],
+            dl: &a[i + s - 1..][..w],
+            dr: &a[i + s + 1..][..w],
+        }
+    }
+
+    /// The first `n` columns of every view (so a loop to `n` needs no bounds checks).
+    #[inline(always)]
+    fn trunc(&self, n: usize) -> Self {
+        Rows {
+            c: &self.c[..n],
+            l: &self.l[..n],
+            r: &self.r[..n],
+            l2: &self.l2[..n],
+            r2: &self.r2[..n],
+            u: &self.u[..n],
+            d: &self.d[..n],
+            ul: &self.ul[..n],
+            ur: &self.ur[..n],
+            dl: &self.dl[..n],
+            dr: &self.dr[..n],
+        }
+    }
+
+    /// Laplacian at column i (same association order as the reference formula: pairs are
+    /// grouped so that a mirror in y gives the same bits).
+    #[inline(always)]
+    fn lap<const NINE: bool>(&self, i: usize) -> f64 {
+        if NINE {
+            let nn = (self.u[i] + self.d[i]) + (self.l[i] + self.r[i]);
+            let dd = (self.ul[i] + self.ur[i]) + (self.dl[i] + self.dr[i]);
+            (2.0 / 3.0) * nn + (1.0 / 6.0) * dd - (10.0 / 3.0) * self.c[i]
+        } else {
+            (self.u[i] + self.d[i]) + (self.l[i] + self.r[i]) - 4.0 * self.c[i]
+        }
+    }
+
+    /// d_x at column i (central, 2nd or 4th order).
+    #[inline(always)]
+    fn ddx<const C4: bool>(&self, i: usize) -> f64 {
+        if C4 {
+            (8.0 * (self.r[i] - self.l[i]) - (self.r2[i] - self.l2[i])) * (1.0 / 12.0)
+        } else {
+            0.5 * (self.r[i] - self.l[i])
+        }
     }
 }
 
@@ -73,50 +140,85 @@ struct Sums {
     p2: f64,
 }
 
-/// mu on the interior of `b` (phi ghosts must be filled); returns the Allen–Cahn sums.
-fn chem_pot<const NINE: bool, const C4: bool>(
+/// mu on one row segment: `out[i]` from the views `v` and h on the same sites `hl`.
+#[inline(always)]
+fn mu_seg<const NINE: bool, const OVL: bool>(out: &mut [f64], v: &Rows, hl: &[f64], k: &Coeffs) {
+    let (a, kap, e2) = (k.alpha, k.kappa, 2.0 * k.eps);
+    let (h1, h2) = (1.5 * PHI0, 0.5 * PHI0 * PHI0);
+    let n = out.len();
+    let v = v.trunc(n);
+    let c = v.c;
+    if OVL {
+        let hl = &hl[..n];
+        for i in 0..n {
+            let p = c[i];
+            let l = v.lap::<NINE>(i);
+            out[i] = a * p * (p * p - h1 * p + h2) - kap * l + e2 * p * (hl[i] - p * p);
+        }
+    } else {
+        for i in 0..n {
+            let p = c[i];
+            let l = v.lap::<NINE>(i);
+            out[i] = a * p * (p * p - h1 * p + h2) - kap * l;
+        }
+    }
+}
+
+/// mu on the interior of `b` (phi ghosts must be filled), reading h from the global field
+/// `hglob` (L x Lx) on the box's window; returns the Allen–Cahn sums.
+///
+/// `OVL = false` drops the overlap term 2 eps phi (h - phi^2) and does not read h: valid (and
+/// equal in value) only when no other box covers any site of this one, so that h = 0 + phi^2
+/// exactly.
+#[inline(always)]
+fn chem_pot<const NINE: bool, const C4: bool, const OVL: bool>(
     b: &mut Subdomain,
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
+    hglob: &[f64],
     want_sums: bool,
 ) -> Sums {
     let s = geo.stride();
     let w = geo.w;
     let mut sums = Sums::default();
-    let (a, kap, e2) = (k.alpha, k.kappa, 2.0 * k.eps);
-    let (h1, h2) = (1.5 * PHI0, 0.5 * PHI0 * PHI0);
+    let lx = geo.lx;
+    let x0 = b.gx0(geo);
+    // the box window may wrap across the periodic seam: columns [0, n1) and [n1, w)
+    let n1 = w.min(lx - x0);
+    let (phi, mu) = (&b.phi, &mut b.mu);
     for r in 0..geo.h {
-        let base = (r + PAD) * s;
-        let up = &b.phi[base - s..base];
-        let mid = &b.phi[base..base + s];
-        let dn = &b.phi[base + s..base + 2 * s];
-        let hl = &b.hloc[r * w..(r + 1) * w];
-        let out = &mut b.mu[base + PAD..base + PAD + w];
-        let mut smu = 0.0;
-        for c in 0..w {
-            let j = c + PAD;
-            let p = mid[j];
-            let l = lap::<NINE>(up, mid, dn, j);
-            let v = a * p * (p * p - h1 * p + h2) - kap * l + e2 * p * (hl[c] - p * p);
-            out[c] = v;
-            smu += v;
+        let v = Rows::new(phi, s, w, r);
+        let o = (r + PAD) * s + PAD;
+        let out = &mut mu[o..][..w];
+        if OVL {
+            let hrow = &hglob[(b.oy as usize + r) * lx..][..lx];
+            mu_seg::<NINE, true>(&mut out[..n1], &v, &hrow[x0..], k);
+            if n1 < w {
+                let v2 = Rows::seg(phi, s, r, n1, w - n1);
+                mu_seg::<NINE, true>(&mut out[n1..], &v2, hrow, k);
+            }
+        } else {
+            mu_seg::<NINE, false>(out, &v, &[], k);
         }
         if want_sums {
+            let mut smu = 0.0;
+            for &x in out.iter() {
+                smu += x;
+            }
             let vy = vrow[b.oy as usize + r];
             let mut sg = 0.0;
             let mut sadv = 0.0;
             let mut sp2 = 0.0;
-            for c in 0..w {
-                let j = c + PAD;
-                let p = mid[j];
+            for i in 0..w {
+                let p = v.c[i];
                 let q = p * (PHI0 - p);
                 sg += q * q;
-                sadv -= vy * ddx::<C4>(mid, j);
+                sadv -= vy * v.ddx::<C4>(i);
                 sp2 += p * p;
             }
             if geo.x_closed() {
-                sadv += vy * (mid[PAD + w - 1] - mid[PAD]);
+                sadv += vy * (v.c[w - 1] - v.c[0]);
             }
             sums.mu += smu;
             sums.g += sg;
@@ -127,6 +229,7 @@ fn chem_pot<const NINE: bool, const C4: bool>(
     sums
 }
 
+#[inline(always)]
 fn update_ch<const NINE: bool, const C4: bool>(
     b: &mut Subdomain,
     geo: &Geom,
@@ -136,26 +239,25 @@ fn update_ch<const NINE: bool, const C4: bool>(
     let s = geo.stride();
     let w = geo.w;
     let (dt, m) = (k.dt, k.m);
+    let (phi, mu, next) = (&b.phi, &b.mu, &mut b.next);
     for r in 0..geo.h {
-        let base = (r + PAD) * s;
         let vy = vrow[b.oy as usize + r];
-        let mid = &b.phi[base..base + s];
-        let mu_up = &b.mu[base - s..base];
-        let mu_mid = &b.mu[base..base + s];
-        let mu_dn = &b.mu[base + s..base + 2 * s];
-        let out = &mut b.next[base + PAD..base + PAD + w];
-        for c in 0..w {
-            let j = c + PAD;
-            let rhs = -vy * ddx::<C4>(mid, j) + m * lap::<NINE>(mu_up, mu_mid, mu_dn, j);
-            out[c] = mid[j] + dt * rhs;
+        let p = Rows::new(phi, s, w, r);
+        let q = Rows::new(mu, s, w, r);
+        let o = (r + PAD) * s + PAD;
+        let out = &mut next[o..][..w];
+        for i in 0..w {
+            let rhs = -vy * p.ddx::<C4>(i) + m * q.lap::<NINE>(i);
+            out[i] = p.c[i] + dt * rhs;
         }
         if geo.x_closed() {
-            out[0] -= dt * vy * mid[PAD];
-            out[w - 1] += dt * vy * mid[PAD + w - 1];
+            out[0] -= dt * vy * p.c[0];
+            out[w - 1] += dt * vy * p.c[w - 1];
         }
     }
 }
 
+#[inline(always)]
 fn update_ac<const C4: bool>(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], sums: Sums) {
     let s = geo.stride();
     let w = geo.w;
@@ -178,59 +280,109 @@ fn update_ac<const C4: bool>(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[
     } else {
         (lam, 0.0)
     };
+    let (phi, mu, next) = (&b.phi, &b.mu, &mut b.next);
     for r in 0..geo.h {
-        let base = (r + PAD) * s;
         let vy = vrow[b.oy as usize + r];
-        let mid = &b.phi[base..base + s];
-        let mu = &b.mu[base + PAD..base + PAD + w];
-        let out = &mut b.next[base + PAD..base + PAD + w];
-        for c in 0..w {
-            let j = c + PAD;
-            let p = mid[j];
+        let v = Rows::new(phi, s, w, r);
+        let o = (r + PAD) * s + PAD;
+        let mu = &mu[o..][..w];
+        let out = &mut next[o..][..w];
+        for i in 0..w {
+            let p = v.c[i];
             let q = p * (PHI0 - p);
             let g = if flat { gflat } else { q * q };
-            let rhs = -vy * ddx::<C4>(mid, j) - m * (mu[c] + cp * p + lam * g);
-            out[c] = p + dt * rhs;
+            let rhs = -vy * v.ddx::<C4>(i) - m * (mu[i] + cp * p + lam * g);
+            out[i] = p + dt * rhs;
         }
         if geo.x_closed() {
-            out[0] -= dt * vy * mid[PAD];
-            out[w - 1] += dt * vy * mid[PAD + w - 1];
+            out[0] -= dt * vy * v.c[0];
+            out[w - 1] += dt * vy * v.c[w - 1];
         }
     }
 }
 
+#[inline(always)]
 fn advance_generic<const NINE: bool, const C4: bool>(
     b: &mut Subdomain,
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
+    hglob: &[f64],
 ) {
     let xe = geo.x_edge();
     let ye = geo.y_edges(b.oy);
     fill_ghosts(&mut b.phi, geo, xe, ye);
+    let want_sums = k.dynamics == Dynamics::AllenCahn;
+    let sums = if b.alone {
+        chem_pot::<NINE, C4, false>(b, geo, k, vrow, hglob, want_sums)
+    } else {
+        chem_pot::<NINE, C4, true>(b, geo, k, vrow, hglob, want_sums)
+    };
     match k.dynamics {
         Dynamics::CahnHilliard => {
-            chem_pot::<NINE, C4>(b, geo, k, vrow, false);
             fill_ghosts(&mut b.mu, geo, xe, ye);
             update_ch::<NINE, C4>(b, geo, k, vrow);
         }
-        Dynamics::AllenCahn => {
-            let sums = chem_pot::<NINE, C4>(b, geo, k, vrow, true);
-            update_ac::<C4>(b, geo, k, vrow, sums);
-        }
+        Dynamics::AllenCahn => update_ac::<C4>(b, geo, k, vrow, sums),
     }
     std::mem::swap(&mut b.phi, &mut b.next);
 }
 
-/// One explicit-Euler step of one droplet, given `hloc` (gathered h) and the row velocities.
-pub fn advance(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64]) {
+/// One explicit-Euler step of one droplet, given the global h = sum phi^2 (L x Lx; not read
+/// when `b.alone`) and the row velocities.
+pub fn advance(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
     if b.frozen {
         return;
     }
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: AVX2 is present (`use_avx2` checks the CPU). `advance_avx2` is the same safe
+        // code compiled with AVX2 enabled: 4-wide instead of SSE2's 2-wide f64 vectors, no FMA,
+        // so every result is bit-identical to the baseline build. Measured in
+        // docs/performance.md (the step is compute-bound on 32 x 32 boxes that sit in L1).
+        unsafe { advance_avx2(b, geo, k, vrow, hglob) };
+        return;
+    }
+    advance_any(b, geo, k, vrow, hglob);
+}
+
+/// Whether the kernels take their AVX2 path: the CPU has AVX2 and the environment variable
+/// `RUSTDROPS_NO_AVX2` is unset (set it to measure the baseline build). Read once.
+pub fn use_avx2() -> bool {
+    static USE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *USE.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        {
+            std::is_x86_feature_detected!("avx2") && std::env::var_os("RUSTDROPS_NO_AVX2").is_none()
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            false
+        }
+    })
+}
+
+/// `advance_any` compiled for AVX2 (call only where the CPU has it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
+    advance_any(b, geo, k, vrow, hglob);
+}
+
+#[inline(always)]
+fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
     match (k.stencil, k.advection) {
-        (Stencil::Five, Advection::Central2) => advance_generic::<false, false>(b, geo, k, vrow),
-        (Stencil::Five, Advection::Central4) => advance_generic::<false, true>(b, geo, k, vrow),
-        (Stencil::Nine, Advection::Central2) => advance_generic::<true, false>(b, geo, k, vrow),
-        (Stencil::Nine, Advection::Central4) => advance_generic::<true, true>(b, geo, k, vrow),
+        (Stencil::Five, Advection::Central2) => {
+            advance_generic::<false, false>(b, geo, k, vrow, hglob)
+        }
+        (Stencil::Five, Advection::Central4) => {
+            advance_generic::<false, true>(b, geo, k, vrow, hglob)
+        }
+        (Stencil::Nine, Advection::Central2) => {
+            advance_generic::<true, false>(b, geo, k, vrow, hglob)
+        }
+        (Stencil::Nine, Advection::Central4) => {
+            advance_generic::<true, true>(b, geo, k, vrow, hglob)
+        }
     }
 }

@@ -9,6 +9,7 @@
 pub mod error;
 pub mod kernel;
 pub mod params;
+pub mod refkernel;
 pub mod rng;
 pub mod sim;
 pub mod subdomain;

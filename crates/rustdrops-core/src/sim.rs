@@ -305,6 +305,7 @@ impl Simulation {
     }
 
     fn step_once(&mut self, flow: bool) {
+        crate::subdomain::mark_alone(&mut self.boxes, &self.geom);
         self.build_h();
         let geo = self.geom;
         let k = self.coeffs;
@@ -312,8 +313,7 @@ impl Simulation {
         let vrow = if flow { &self.vrow } else { &self.zero_vrow };
         self.boxes.par_iter_mut().for_each(|b| {
             if !b.frozen {
-                b.gather_h(&geo, h);
-                kernel::advance(b, &geo, &k, vrow);
+                kernel::advance(b, &geo, &k, vrow, h);
             }
         });
     }
@@ -327,8 +327,13 @@ impl Simulation {
 
     /// Health checks and recentring from fresh moments.
     fn check_and_recentre(&mut self) -> Result<()> {
-        let ms = self.moments();
         let geo = self.geom;
+        let ms: Vec<Moments> = self.pool.install(|| {
+            self.boxes
+                .par_iter()
+                .map(|b| b.recentre_moments(&geo))
+                .collect()
+        });
         let t = self.time();
         for (i, m) in ms.iter().enumerate() {
             if let Some((v, r, c)) = m.bad {
@@ -622,6 +627,20 @@ impl Simulation {
 
     /// Restore a state written by `to_bytes` into a simulation built from the same parameters.
     pub fn load_bytes(&mut self, data: &[u8]) -> Result<()> {
+        self.load_bytes_impl(data, true)
+    }
+
+    /// Load the fields and box positions of a state written by `to_bytes` under other numerics
+    /// (dt, stencil, advection, ...; droplet count and box size must match) and reset both
+    /// clocks to zero: for studies that restart one relaxed state with several integrators.
+    pub fn load_fields(&mut self, data: &[u8]) -> Result<()> {
+        self.load_bytes_impl(data, false)?;
+        self.step = 0;
+        self.relax_steps = 0;
+        Ok(())
+    }
+
+    fn load_bytes_impl(&mut self, data: &[u8], strict: bool) -> Result<()> {
         let bad = |m: &str| Error::Checkpoint(m.to_string());
         let mut pos = 0usize;
         let mut take = |n: usize| -> Result<&[u8]> {
@@ -635,7 +654,7 @@ impl Simulation {
         let u64_of = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
         let fplen = u64_of(take(8)?) as usize;
         let fp = take(fplen)?;
-        if fp != format!("{:?}", self.params).as_bytes() {
+        if strict && fp != format!("{:?}", self.params).as_bytes() {
             return Err(bad("written with different parameters"));
         }
         let n = u64_of(take(8)?) as usize;

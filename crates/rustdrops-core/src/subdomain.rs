@@ -132,6 +132,47 @@ pub struct Moments {
     pub edge_max: f64,
 }
 
+/// The first non-finite or runaway value of a row, as (value, r, c).
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must count as bad
+fn first_bad(row: &[f64], r: usize) -> (f64, usize, usize) {
+    let (c, &p) = row
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !(p.abs() < 25.0 * PHI0))
+        .unwrap_or((0, &f64::NAN));
+    (p, r, c)
+}
+
+/// Whether the x ranges [a, a + w) and [b, b + w) of two boxes meet on a circle of length lx.
+fn x_meet(a: usize, b: usize, w: usize, lx: usize) -> bool {
+    let d = (b + lx - a) % lx; // offset of b after a, in [0, lx)
+    d < w || lx - d < w
+}
+
+/// Mark every box that no other box intersects (`alone`): sweep over boxes sorted by row
+/// offset, so the cost is N log N plus the pairs that share rows.
+pub(crate) fn mark_alone(boxes: &mut [Subdomain], g: &Geom) {
+    let n = boxes.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&i| (boxes[i].oy, i));
+    let mut alone = vec![true; n];
+    let x0: Vec<usize> = boxes.iter().map(|b| b.gx0(g)).collect();
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if boxes[j].oy >= boxes[i].oy + g.h as i64 {
+                break;
+            }
+            if x_meet(x0[i], x0[j], g.w, g.lx) {
+                alone[i] = false;
+                alone[j] = false;
+            }
+        }
+    }
+    for (b, a) in boxes.iter_mut().zip(alone) {
+        b.alone = a;
+    }
+}
+
 /// One droplet: field, position of its box, scratch buffers.
 #[derive(Debug, Clone)]
 pub struct Subdomain {
@@ -143,8 +184,9 @@ pub struct Subdomain {
     pub phi: Vec<f64>,
     pub(crate) mu: Vec<f64>,
     pub(crate) next: Vec<f64>,
-    /// h on this box's window, unpadded (w x h).
-    pub(crate) hloc: Vec<f64>,
+    /// No other box intersects this one (so h = phi^2 on it and the overlap term vanishes);
+    /// refreshed by the simulation before every step.
+    pub(crate) alone: bool,
 }
 
 impl Subdomain {
@@ -157,7 +199,7 @@ impl Subdomain {
             phi: vec![0.0; n],
             mu: vec![0.0; n],
             next: vec![0.0; n],
-            hloc: vec![0.0; g.w * g.h],
+            alone: false,
         }
     }
 
@@ -193,19 +235,83 @@ impl Subdomain {
         }
     }
 
-    /// Copy h on the box window into `hloc`.
-    pub(crate) fn gather_h(&mut self, g: &Geom, hglob: &[f64]) {
-        let x0 = self.gx0(g);
-        let n1 = g.w.min(g.lx - x0);
+    /// The part of [`Subdomain::moments`] the per-time-unit recentring needs (`wsum`, `wx`,
+    /// `wy`, `bad`, `edge_max`; the other fields are left at zero).
+    ///
+    /// The row sums run in four interleaved lanes (so the loop vectorises; the serial sums of
+    /// `moments` were latency-bound and cost more than a whole step), so `wx / wsum` can differ
+    /// from `moments`' in the last bits. It only decides whole-site shifts (|c| > 2, rounded), so
+    /// a different decision needs a centroid within round-off of such a threshold.
+    pub fn recentre_moments(&self, g: &Geom) -> Moments {
+        const LANES: usize = 4;
+        let mut m = Moments::default();
+        let s = g.stride();
+        let w = g.w;
+        let nc = w / LANES * LANES;
         for r in 0..g.h {
-            let gy = self.oy as usize + r;
-            let src = &hglob[gy * g.lx..(gy + 1) * g.lx];
-            let dst = &mut self.hloc[r * g.w..(r + 1) * g.w];
-            dst[..n1].copy_from_slice(&src[x0..x0 + n1]);
-            if n1 < g.w {
-                dst[n1..].copy_from_slice(&src[..g.w - n1]);
+            let yc = r as f64 + 0.5;
+            let row = &self.phi[(r + PAD) * s + PAD..][..w];
+            let mut m0 = [0.0f64; LANES];
+            let mut ws = [0.0f64; LANES];
+            let mut wx = [0.0f64; LANES];
+            let mut amax = [0.0f64; LANES];
+            // column centres c + 1/2 as floats, stepped by exact additions (an integer to
+            // float conversion per site does not vectorise)
+            let mut xb = [0.5, 1.5, 2.5, 3.5];
+            for ch in row[..nc].chunks_exact(LANES) {
+                for l in 0..LANES {
+                    let p = ch[l];
+                    let xc = xb[l];
+                    xb[l] += LANES as f64;
+                    m0[l] += p;
+                    let wt = (p - PHI_BODY).max(0.0);
+                    ws[l] += wt;
+                    wx[l] += wt * xc;
+                    amax[l] = amax[l].max(p.abs());
+                }
+            }
+            for (c, &p) in row.iter().enumerate().skip(nc) {
+                let wt = (p - PHI_BODY).max(0.0);
+                m0[0] += p;
+                ws[0] += wt;
+                wx[0] += wt * (c as f64 + 0.5);
+                amax[0] = amax[0].max(p.abs());
+            }
+            let m0 = (m0[0] + m0[1]) + (m0[2] + m0[3]);
+            let ws = (ws[0] + ws[1]) + (ws[2] + ws[3]);
+            let wx = (wx[0] + wx[1]) + (wx[2] + wx[3]);
+            let amax = amax[0].max(amax[1]).max(amax[2]).max(amax[3]);
+            // a NaN makes m0 NaN (f64::max drops NaN), an infinity makes it non-finite
+            if !(m0.is_finite() && amax < 25.0 * PHI0) && m.bad.is_none() {
+                m.bad = Some(first_bad(row, r));
+            }
+            m.wsum += ws;
+            m.wx += wx;
+            m.wy += ws * yc;
+        }
+        m.edge_max = self.edge_max(g);
+        m
+    }
+
+    /// Largest phi on the box edges that are neither walls nor the true periodic seam.
+    fn edge_max(&self, g: &Geom) -> f64 {
+        let s = g.stride();
+        let w = g.w;
+        let row = |r: usize| &self.phi[(r + PAD) * s + PAD..][..w];
+        let mut emax: f64 = 0.0;
+        if !g.x_global() {
+            for r in 0..g.h {
+                let x = row(r);
+                emax = emax.max(x[0]).max(x[w - 1]);
             }
         }
+        if self.oy != 0 {
+            emax = row(0).iter().fold(emax, |a, &b| a.max(b));
+        }
+        if self.oy as usize + g.h != g.l {
+            emax = row(g.h - 1).iter().fold(emax, |a, &b| a.max(b));
+        }
+        emax
     }
 
     /// Moments and health checks of the interior.
@@ -226,12 +332,7 @@ impl Subdomain {
                 area += (p > 0.5 * PHI0) as u64;
             }
             if !(m0.is_finite() && row.iter().all(|p| p.abs() < 25.0 * PHI0)) && m.bad.is_none() {
-                let (c, &p) = row
-                    .iter()
-                    .enumerate()
-                    .find(|(_, p)| !(p.abs() < 25.0 * PHI0))
-                    .unwrap_or((0, &f64::NAN));
-                m.bad = Some((p, r, c));
+                m.bad = Some(first_bad(row, r));
             }
             m.m0 += m0;
             m.wsum += ws;
@@ -242,23 +343,7 @@ impl Subdomain {
             m.wxy += wx * yc;
             m.area += area;
         }
-        // edges that are neither walls nor the true periodic seam
-        let mut emax: f64 = 0.0;
-        if !g.x_global() {
-            for r in 0..g.h {
-                emax = emax.max(self.get(g, r, 0)).max(self.get(g, r, g.w - 1));
-            }
-        }
-        let (yb, yt) = (self.oy == 0, self.oy as usize + g.h == g.l);
-        for c in 0..g.w {
-            if !yb {
-                emax = emax.max(self.get(g, 0, c));
-            }
-            if !yt {
-                emax = emax.max(self.get(g, g.h - 1, c));
-            }
-        }
-        m.edge_max = emax;
+        m.edge_max = self.edge_max(g);
         m
     }
 
@@ -293,5 +378,64 @@ impl Subdomain {
         self.set_interior(g, &new);
         self.ox += sx;
         self.oy += sy;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geom(l: usize, lx: usize, w: usize) -> Geom {
+        Geom {
+            l,
+            lx,
+            w,
+            h: w,
+            bc: SubdomainBc::Periodic,
+        }
+    }
+
+    #[test]
+    fn x_meet_wraps_the_seam() {
+        assert!(x_meet(0, 31, 32, 128));
+        assert!(!x_meet(0, 32, 32, 128));
+        assert!(x_meet(120, 10, 32, 128)); // across the seam
+        assert!(!x_meet(100, 4, 32, 128));
+        assert!(x_meet(0, 64, 32, 64)); // w == lx: always
+    }
+
+    #[test]
+    fn mark_alone_finds_isolated_boxes() {
+        let g = geom(128, 128, 32);
+        let mut boxes = vec![
+            Subdomain::new(&g, 0, 0),
+            Subdomain::new(&g, 20, 10),  // meets box 0
+            Subdomain::new(&g, 60, 90),  // alone
+            Subdomain::new(&g, 110, 40), // alone (x 110..142 wraps to 14, but rows 40..72)
+        ];
+        mark_alone(&mut boxes, &g);
+        let a: Vec<bool> = boxes.iter().map(|b| b.alone).collect();
+        assert_eq!(a, [false, false, true, true]);
+    }
+
+    #[test]
+    fn recentre_moments_match_moments() {
+        let g = geom(64, 64, 30);
+        let mut b = Subdomain::new(&g, 3, 5);
+        for r in 0..g.h {
+            for c in 0..g.w {
+                let (x, y) = (c as f64 - 11.3, r as f64 - 17.8);
+                let k = Subdomain::idx(&g, r, c);
+                b.phi[k] = PHI0 * (-(x * x + y * y) / 40.0).exp();
+            }
+        }
+        let (m, q) = (b.moments(&g), b.recentre_moments(&g));
+        assert!((m.wsum - q.wsum).abs() <= 1e-12 * m.wsum);
+        assert!((m.wx - q.wx).abs() <= 1e-12 * m.wx);
+        assert!((m.wy - q.wy).abs() <= 1e-12 * m.wy);
+        assert_eq!(m.edge_max, q.edge_max);
+        assert!(q.bad.is_none());
+        b.phi[Subdomain::idx(&g, 4, 7)] = f64::NAN;
+        assert_eq!(b.recentre_moments(&g).bad.map(|t| (t.1, t.2)), Some((4, 7)));
     }
 }

@@ -106,6 +106,20 @@ fn default_dt(d: f64, dynamics: &str, eps: f64, xi: f64, m: f64, laplacian: &str
     Ok(core::params::default_dt(d, dy, eps, xi, m, st.lam_max()))
 }
 
+/// Wall seconds of `steps` steps of the tight reference kernel (n boxes of w x h sites, 1 thread
+/// per `threads`, 0 = all cores); for `rustdrops bench`.
+#[pyfunction]
+fn reference_kernel_seconds(
+    py: Python<'_>,
+    n: usize,
+    w: usize,
+    h: usize,
+    steps: usize,
+    threads: usize,
+) -> f64 {
+    py.detach(|| core::refkernel::reference_seconds(n, w, h, steps, threads))
+}
+
 /// Number of droplets the packing fraction gives.
 #[pyfunction]
 fn n_for_packing(
@@ -388,6 +402,12 @@ impl Engine {
     fn load_bytes(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
         self.sim.load_bytes(data).map_err(|e| raise(py, e))
     }
+
+    /// Fields and box positions of a state saved under other numerics (dt, stencil, ...);
+    /// clocks reset to zero. For work-precision studies.
+    fn load_fields(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
+        self.sim.load_fields(data).map_err(|e| raise(py, e))
+    }
 }
 
 fn batch<'py>(py: Python<'py>, cols: Vec<(Field, ArrayRef)>) -> PyResult<Bound<'py, PyAny>> {
@@ -404,5 +424,6 @@ fn _rustdrops(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stability_bound, m)?)?;
     m.add_function(wrap_pyfunction!(default_dt, m)?)?;
     m.add_function(wrap_pyfunction!(n_for_packing, m)?)?;
+    m.add_function(wrap_pyfunction!(reference_kernel_seconds, m)?)?;
     Ok(())
 }

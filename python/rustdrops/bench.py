@@ -1,0 +1,203 @@
+"""Whole-scene benchmarks: the engine's step rate beside a straightforward NumPy implementation
+of the same equations and a tight reference kernel, all measured in the same process.
+
+Figures (per scene and thread count):
+
+* ``engine_sups``: site-updates per second of the engine, N x (box sites) x steps / wall time,
+  stepping with the flow on (h field, both Laplacians, advection, health checks and recentring
+  every time unit included; no sampling).
+* ``engine_s_per_unit``: wall seconds per simulated time unit.
+* ``ref_sups``: the same count for the tight reference kernel (``rustdrops-core/src/refkernel.rs``:
+  one explicit Cahn-Hilliard update per box given a fixed h, no ghosts, no recentring) on the same
+  number of boxes of the same size; ``fraction_of_ref = engine_sups / ref_sups``.
+* ``engine_cpu_sups``, ``ref_cpu_sups``: the same counts per second of process CPU time (all
+  threads; rayon workers that spin while waiting count too). On a shared machine the 1-thread
+  CPU figure is the steadier one; wall time is what scaling is judged by.
+* ``numpy_s_per_unit``: wall seconds per time unit of :class:`NumpyCH` (one full L x Lx array per
+  droplet, as a physicist would write it first); ``speedup_vs_numpy`` is the ratio of the times
+  per time unit (same scene, same dt), the fair comparison since the NumPy code updates L x Lx
+  sites per droplet where the engine updates only its box.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _rustdrops
+from .config import Config
+from .simulation import Simulation
+
+PHI0 = 2.0
+
+
+class NumpyCH:
+    """The Cahn-Hilliard model on the full grid, one (L, Lx) array per droplet: forward Euler,
+    5-point Laplacians, central-2 advection, periodic x, mirror (no-flux) walls."""
+
+    def __init__(self, phi: np.ndarray, cfg: Config) -> None:
+        self.phi = np.array(phi, dtype=np.float64)  # (N, L, Lx)
+        self.alpha = cfg.alpha
+        self.kappa = cfg.kappa
+        self.eps, self.M, self.dt = cfg.eps, cfg.M, cfg.dt_
+        L = self.phi.shape[1]
+        y = np.arange(L) + 0.5
+        self.v = (4 * cfg.vmax * y * (L - y) / L**2)[:, None]
+
+    @staticmethod
+    def lap(a: np.ndarray) -> np.ndarray:
+        up = np.concatenate([a[:1], a[:-1]], axis=0)
+        dn = np.concatenate([a[1:], a[-1:]], axis=0)
+        return up + dn + np.roll(a, 1, 1) + np.roll(a, -1, 1) - 4 * a
+
+    def step(self) -> None:
+        h = (self.phi**2).sum(axis=0)
+        new = np.empty_like(self.phi)
+        for i, p in enumerate(self.phi):
+            mu = (self.alpha * (p**3 - 1.5 * PHI0 * p**2 + 0.5 * PHI0**2 * p)
+                  - self.kappa * self.lap(p) + 2 * self.eps * p * (h - p * p))
+            adv = -self.v * 0.5 * (np.roll(p, -1, 1) - np.roll(p, 1, 1))
+            new[i] = p + self.dt * (adv + self.M * self.lap(mu))
+        self.phi = new
+
+
+@dataclass
+class BenchRow:
+    L: int
+    threads: int
+    droplets: int
+    box: int
+    dt: float
+    dt_bound: float
+    steps: int
+    engine_sups: float
+    engine_s_per_unit: float
+    ref_sups: float
+    fraction_of_ref: float
+    numpy_s_per_unit: float | None
+    numpy_sups: float | None
+    speedup_vs_numpy: float | None
+    engine_cpu_sups: float
+    ref_cpu_sups: float
+    repeats: int
+    engine_times: list[float]
+    ref_times: list[float]
+
+
+def bench_config(L: int, threads: int, **overrides: Any) -> Config:
+    kw: dict[str, Any] = dict(L=L, packing_fraction=0.67, d=0.5, t_relax=0.0, threads=threads)
+    kw.update(overrides)
+    return Config(**kw)
+
+
+def _numpy_seconds_per_step(sim: Simulation, cfg: Config, max_droplets: int) -> tuple[float, int]:
+    """Seconds per NumPy step for the scene's current fields (median of 3 steps). At most
+    ``max_droplets`` droplets are stepped and the time is scaled by N / k: every part of the
+    NumPy step (h, and the per-droplet loop) is linear in N; the cap bounds memory at L = 512."""
+    n = sim.n
+    k = min(n, max_droplets)
+    ref = NumpyCH(np.stack([sim.field(i) for i in range(k)]), cfg)
+    ts = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        ref.step()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts) * n / k, k
+
+
+def run_bench(
+    sizes: tuple[int, ...] = (128, 256, 512),
+    threads: tuple[int, ...] = (1, 2),
+    units: float = 10.0,
+    repeats: int = 5,
+    numpy: bool = True,
+    numpy_max_droplets: int = 64,
+    warm_units: float = 5.0,
+    overrides: dict[str, Any] | None = None,
+    log: Any = None,
+) -> list[BenchRow]:
+    """Benchmark each L on each thread count; engine and reference kernel are interleaved
+    ``repeats`` times and the medians reported (the machine may be shared)."""
+    rows: list[BenchRow] = []
+    for L in sizes:
+        np_step: float | None = None
+        for th in threads:
+            cfg = bench_config(L, th, **(overrides or {}))
+            sim = Simulation(cfg)
+            sim.relax(warm_units)  # leave the sharp initial discs
+            dt = cfg.dt_
+            steps = max(1, round(units / dt))
+            bh, bw = sim.box_shape
+            n = sim.n
+            if numpy and np_step is None:
+                np_step, _k = _numpy_seconds_per_step(sim, cfg, numpy_max_droplets)
+            e_t: list[float] = []
+            r_t: list[float] = []
+            e_c: list[float] = []
+            r_c: list[float] = []
+            for _ in range(repeats):
+                c0, t0 = time.process_time(), time.perf_counter()
+                sim.step(steps)
+                e_t.append(time.perf_counter() - t0)
+                e_c.append(time.process_time() - c0)
+                c0 = time.process_time()
+                r_t.append(_rustdrops.reference_kernel_seconds(n, bw, bh, steps, th))
+                r_c.append(time.process_time() - c0)
+            te, tr = statistics.median(e_t), statistics.median(r_t)
+            sites = n * bw * bh * steps
+            e_sups, r_sups = sites / te, sites / tr
+            spu = te / (steps * dt)
+            np_spu = None if np_step is None else np_step / dt
+            row = BenchRow(
+                L=L, threads=th, droplets=n, box=bw, dt=dt,
+                dt_bound=float(sim.derived()["dt_bound"]), steps=steps,
+                engine_sups=e_sups, engine_s_per_unit=spu, ref_sups=r_sups,
+                fraction_of_ref=e_sups / r_sups, numpy_s_per_unit=np_spu,
+                numpy_sups=None if np_step is None else n * L * cfg.Lx_ / np_step,
+                speedup_vs_numpy=None if np_spu is None else np_spu / spu,
+                engine_cpu_sups=sites / statistics.median(e_c),
+                ref_cpu_sups=sites / statistics.median(r_c),
+                repeats=repeats, engine_times=e_t, ref_times=r_t,
+            )
+            rows.append(row)
+            if log is not None:
+                log(format_row(row))
+    return rows
+
+
+HEADER = (f"{'L':>5} {'thr':>3} {'N':>4} {'box':>4} {'dt':>6} {'dt_bound':>8} "
+          f"{'engine sup/s':>12} {'s/unit':>9} {'ref sup/s':>10} {'eng/ref':>7} "
+          f"{'numpy s/unit':>12} {'x numpy':>8}")
+
+
+def format_row(r: BenchRow) -> str:
+    nps = "-" if r.numpy_s_per_unit is None else f"{r.numpy_s_per_unit:12.4g}"
+    spd = "-" if r.speedup_vs_numpy is None else f"{r.speedup_vs_numpy:8.1f}"
+    return (f"{r.L:>5} {r.threads:>3} {r.droplets:>4} {r.box:>4} {r.dt:>6.3g} "
+            f"{r.dt_bound:>8.4f} {r.engine_sups:>12.3e} {r.engine_s_per_unit:>9.4g} "
+            f"{r.ref_sups:>10.3e} {r.fraction_of_ref:>7.2f} {nps:>12} {spd:>8}")
+
+
+def rows_to_dicts(rows: list[BenchRow]) -> list[dict[str, Any]]:
+    return [asdict(r) for r in rows]
+
+
+def stability_report(cfg: Config) -> dict[str, Any]:
+    """Explicit-Euler stability bounds for a config: its own stencil and dynamics, plus the
+    other stencil and dynamics for comparison (same parameters otherwise)."""
+    params = cfg.engine_params()
+    out: dict[str, Any] = {"dt": cfg.dt_, "dynamics": cfg.dynamics, "laplacian": cfg.laplacian,
+                           "dt_bound": _rustdrops.stability_bound(params)}
+    out["margin"] = out["dt_bound"] / cfg.dt_
+    table = {}
+    for dyn in ("cahn-hilliard", "allen-cahn"):
+        for lap in ("5pt", "9pt"):
+            p = dict(params, dynamics=dyn, laplacian=lap)
+            table[f"{dyn}/{lap}"] = _rustdrops.stability_bound(p)
+    out["bounds"] = table
+    out["courant"] = cfg.vmax * cfg.dt_
+    return out
