@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import rustdrops
 from rustdrops.bench import NumpyCH, run_bench, stability_report
 from rustdrops.cli import main
