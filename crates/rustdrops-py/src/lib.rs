@@ -2,6 +2,9 @@
 //! exceptions, releases the GIL during integration, and hands trajectories to Python as Arrow
 //! record batches (zero copy through the Arrow C data interface).
 
+// PyO3 return types are what they are; `Ok(x?)` converts numpy's error into PyErr.
+#![allow(clippy::type_complexity, clippy::needless_question_mark)]
+
 use std::sync::Arc;
 
 use arrow_array::{ArrayRef, Float64Array, Int32Array, RecordBatch};
