@@ -142,8 +142,9 @@ def test_sweep_end_to_end_on_localcluster_with_kill_and_resume(tmp_path: Path) -
     # no stuck regime in this model: droplets move with a fraction of the flow
     assert (df["V_par"] / df["Pe"]).min() > 0.3
     # re-running skips the finished points and does not start a cluster for them
+    # (the failed point is retried from scratch once its conflicting run is gone)
     (bad / "config.toml").unlink()
-    (bad / "error.txt").unlink()
+    assert point_state(bad) == "failed"
     # ... and joins a running scheduler given its address
     from dask.distributed import LocalCluster
 
@@ -152,6 +153,7 @@ def test_sweep_end_to_end_on_localcluster_with_kill_and_resume(tmp_path: Path) -
         again = run_sweep(spec, out, scheduler=ext.scheduler_address, log=logs.append)
     assert [again[k]["status"] for k in sorted(again)] == ["skipped", "skipped", "skipped",
                                                            "done"]
+    assert not (bad / "error.txt").exists() and point_state(bad) == "done"
 
 
 def test_cli_sweep_dry_run_and_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]

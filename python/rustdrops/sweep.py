@@ -207,16 +207,17 @@ def expand(spec: SweepSpec) -> list[Point]:
 
 # ---------------------------------------------------------------------------- one point
 def point_state(run_dir: Path) -> str:
-    """'done' (observables present), 'analyse' (trajectory finished, no observables),
-    'resume' (a checkpoint or parts left by a killed run), 'failed' or 'new'."""
+    """'done' (observables present), 'failed' (error.txt: rerun from scratch), 'resume' (a
+    checkpoint or parts left by a killed run), 'analyse' (trajectory finished, no
+    observables) or 'new'."""
     if (run_dir / OBSERVABLES).is_file():
         return "done"
+    if (run_dir / "error.txt").is_file():  # a failed run may leave a partial trajectory
+        return "failed"
     if (run_dir / "checkpoint.bin").is_file() or (run_dir / "parts").is_dir():
         return "resume"
     if (run_dir / "trajectory.parquet").is_file():
         return "analyse"
-    if (run_dir / "error.txt").is_file():
-        return "failed"
     return "new"
 
 
@@ -319,7 +320,9 @@ def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
         if state == "done" and not reanalyse:
             res.update(status="skipped")
             return res
-        if state != "done" or not (d / "trajectory.parquet").is_file():
+        if state == "failed":  # start it again from scratch (its partial outputs go)
+            run(cfg, d, resume=False)
+        elif state != "done" or not (d / "trajectory.parquet").is_file():
             run(cfg, d, resume=True)
         res.update(analyse_point(d, cfg, values, t_eq))
         (d / "error.txt").unlink(missing_ok=True)
