@@ -10,7 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, PHI0};
-use crate::subdomain::{fill_ghosts, Geom, Subdomain, PAD};
+use crate::subdomain::{fill_ghosts, Geom, Moments, Subdomain, PAD};
 
 /// Constants of one step, shared by all droplets.
 #[derive(Debug, Clone, Copy)]
@@ -360,6 +360,87 @@ pub fn use_avx2() -> bool {
             false
         }
     })
+}
+
+/// `advance` (skipped for frozen boxes), then the recentring moments of the new field
+/// ([`Subdomain::recentre_moments`]), both on the AVX2 path where available.
+pub fn advance_with_moments(
+    b: &mut Subdomain,
+    geo: &Geom,
+    k: &Coeffs,
+    vrow: &[f64],
+    hglob: &[f64],
+) -> Moments {
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
+        return unsafe { advance_with_moments_avx2(b, geo, k, vrow, hglob) };
+    }
+    if !b.frozen {
+        advance_any(b, geo, k, vrow, hglob);
+    }
+    b.recentre_moments_impl(geo)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn advance_with_moments_avx2(
+    b: &mut Subdomain,
+    geo: &Geom,
+    k: &Coeffs,
+    vrow: &[f64],
+    hglob: &[f64],
+) -> Moments {
+    if !b.frozen {
+        advance_any(b, geo, k, vrow, hglob);
+    }
+    b.recentre_moments_impl(geo)
+}
+
+/// Accumulate h = sum_i phi_i^2 over the rows [y0, y0 + chunk.len() / Lx) of the global grid
+/// into `chunk` (zeroed first), boxes in index order (so every site's sum has a fixed order).
+pub fn h_band(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
+        unsafe { h_band_avx2(chunk, y0, boxes, geo) };
+        return;
+    }
+    h_band_any(chunk, y0, boxes, geo);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn h_band_avx2(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+    h_band_any(chunk, y0, boxes, geo);
+}
+
+#[inline(always)]
+fn h_band_any(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+    let lx = geo.lx;
+    chunk.fill(0.0);
+    let y1 = y0 + chunk.len() / lx;
+    for b in boxes {
+        let by0 = b.oy as usize;
+        let (lo, hi) = (by0.max(y0), (by0 + geo.h).min(y1));
+        if lo >= hi {
+            continue;
+        }
+        let x0 = b.gx0(geo);
+        let n1 = geo.w.min(lx - x0);
+        for gy in lo..hi {
+            let r = gy - by0;
+            let i = Subdomain::idx(geo, r, 0);
+            let src = &b.phi[i..i + geo.w];
+            let dst = &mut chunk[(gy - y0) * lx..(gy - y0 + 1) * lx];
+            for (d, &p) in dst[x0..x0 + n1].iter_mut().zip(&src[..n1]) {
+                *d += p * p;
+            }
+            for (d, &p) in dst[..geo.w - n1].iter_mut().zip(&src[n1..]) {
+                *d += p * p;
+            }
+        }
+    }
 }
 
 /// `advance_any` compiled for AVX2 (call only where the CPU has it).

@@ -271,51 +271,41 @@ impl Simulation {
     /// h = sum_i phi_i^2 on the global grid, built in row bands (deterministic order).
     fn build_h(&mut self) {
         let (geo, boxes) = (self.geom, &self.boxes);
-        let band = 4usize;
+        // row bands: enough for load balance, few enough that the per-band scan over all boxes
+        // stays small at large N (the band size does not change any sum's order)
+        let band = (geo.l / (8 * self.threads.max(1))).max(4);
         let lx = geo.lx;
         self.h
             .par_chunks_mut(band * lx)
             .enumerate()
-            .for_each(|(bi, chunk)| {
-                chunk.fill(0.0);
-                let y0 = bi * band;
-                let y1 = y0 + chunk.len() / lx;
-                for b in boxes {
-                    let by0 = b.oy as usize;
-                    let (lo, hi) = (by0.max(y0), (by0 + geo.h).min(y1));
-                    if lo >= hi {
-                        continue;
-                    }
-                    let x0 = b.gx0(&geo);
-                    let n1 = geo.w.min(lx - x0);
-                    for gy in lo..hi {
-                        let r = gy - by0;
-                        let i = Subdomain::idx(&geo, r, 0);
-                        let src = &b.phi[i..i + geo.w];
-                        let dst = &mut chunk[(gy - y0) * lx..(gy - y0 + 1) * lx];
-                        for (d, &p) in dst[x0..x0 + n1].iter_mut().zip(&src[..n1]) {
-                            *d += p * p;
-                        }
-                        for (d, &p) in dst[..geo.w - n1].iter_mut().zip(&src[n1..]) {
-                            *d += p * p;
-                        }
-                    }
-                }
-            });
+            .for_each(|(bi, chunk)| kernel::h_band(chunk, bi * band, boxes, &geo));
     }
 
-    fn step_once(&mut self, flow: bool) {
+    /// One step of every droplet. With `moments`, also returns the recentring moments of the new
+    /// fields, computed in the same parallel pass while each box is still in cache (saves a
+    /// pass over all boxes and one thread synchronisation per time unit).
+    fn step_once(&mut self, flow: bool, moments: bool) -> Option<Vec<Moments>> {
         crate::subdomain::mark_alone(&mut self.boxes, &self.geom);
         self.build_h();
         let geo = self.geom;
         let k = self.coeffs;
         let h = &self.h;
         let vrow = if flow { &self.vrow } else { &self.zero_vrow };
-        self.boxes.par_iter_mut().for_each(|b| {
-            if !b.frozen {
-                kernel::advance(b, &geo, &k, vrow, h);
-            }
-        });
+        if moments {
+            Some(
+                self.boxes
+                    .par_iter_mut()
+                    .map(|b| kernel::advance_with_moments(b, &geo, &k, vrow, h))
+                    .collect(),
+            )
+        } else {
+            self.boxes.par_iter_mut().for_each(|b| {
+                if !b.frozen {
+                    kernel::advance(b, &geo, &k, vrow, h);
+                }
+            });
+            None
+        }
     }
 
     /// Moments of all droplets (parallel).
@@ -326,14 +316,8 @@ impl Simulation {
     }
 
     /// Health checks and recentring from fresh moments.
-    fn check_and_recentre(&mut self) -> Result<()> {
+    fn check_and_recentre(&mut self, ms: Vec<Moments>) -> Result<()> {
         let geo = self.geom;
-        let ms: Vec<Moments> = self.pool.install(|| {
-            self.boxes
-                .par_iter()
-                .map(|b| b.recentre_moments(&geo))
-                .collect()
-        });
         let t = self.time();
         for (i, m) in ms.iter().enumerate() {
             if let Some((v, r, c)) = m.bad {
@@ -387,16 +371,15 @@ impl Simulation {
         let mut res = Ok(());
         pool.install(|| {
             for _ in 0..n {
-                self.step_once(flow);
-                let counter = if flow {
-                    self.step += 1;
-                    self.step
+                let counter = 1 + if flow { self.step } else { self.relax_steps };
+                let ms = self.step_once(flow, counter % per == 0);
+                if flow {
+                    self.step = counter;
                 } else {
-                    self.relax_steps += 1;
-                    self.relax_steps
-                };
-                if counter % per == 0 {
-                    if let Err(e) = self.check_and_recentre() {
+                    self.relax_steps = counter;
+                }
+                if let Some(ms) = ms {
+                    if let Err(e) = self.check_and_recentre(ms) {
                         res = Err(e);
                         return;
                     }

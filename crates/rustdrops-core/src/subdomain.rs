@@ -152,6 +152,12 @@ fn x_meet(a: usize, b: usize, w: usize, lx: usize) -> bool {
 /// Mark every box that no other box intersects (`alone`): sweep over boxes sorted by row
 /// offset, so the cost is N log N plus the pairs that share rows.
 pub(crate) fn mark_alone(boxes: &mut [Subdomain], g: &Geom) {
+    static OFF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    // RUSTDROPS_NO_ALONE=1 turns the skip off (to measure what it buys)
+    if *OFF.get_or_init(|| std::env::var_os("RUSTDROPS_NO_ALONE").is_some()) {
+        boxes.iter_mut().for_each(|b| b.alone = false);
+        return;
+    }
     let n = boxes.len();
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| (boxes[i].oy, i));
@@ -238,56 +244,61 @@ impl Subdomain {
     /// The part of [`Subdomain::moments`] the per-time-unit recentring needs (`wsum`, `wx`,
     /// `wy`, `bad`, `edge_max`; the other fields are left at zero).
     ///
-    /// The row sums run in four interleaved lanes (so the loop vectorises; the serial sums of
-    /// `moments` were latency-bound and cost more than a whole step), so `wx / wsum` can differ
-    /// from `moments`' in the last bits. It only decides whole-site shifts (|c| > 2, rounded), so
-    /// a different decision needs a centroid within round-off of such a threshold.
+    /// Sums run down the columns first (plain element-wise loops over a row, which vectorise;
+    /// the serial row sums of `moments` were latency-bound and cost about as much as a step),
+    /// so `wx / wsum` can differ from `moments`' in the last bits. It only decides whole-site
+    /// shifts (|c| > 2, rounded), so a different decision needs a centroid within round-off of
+    /// such a threshold.
     pub fn recentre_moments(&self, g: &Geom) -> Moments {
-        const LANES: usize = 4;
-        let mut m = Moments::default();
+        self.recentre_moments_impl(g)
+    }
+
+    #[inline(always)]
+    pub(crate) fn recentre_moments_impl(&self, g: &Geom) -> Moments {
         let s = g.stride();
         let w = g.w;
-        let nc = w / LANES * LANES;
+        // per column: sum phi, sum w, sum w y, max |phi|
+        let mut acc = vec![0.0f64; 4 * w];
+        let (cm0, rest) = acc.split_at_mut(w);
+        let (cws, rest) = rest.split_at_mut(w);
+        let (cwy, camax) = rest.split_at_mut(w);
         for r in 0..g.h {
             let yc = r as f64 + 0.5;
             let row = &self.phi[(r + PAD) * s + PAD..][..w];
-            let mut m0 = [0.0f64; LANES];
-            let mut ws = [0.0f64; LANES];
-            let mut wx = [0.0f64; LANES];
-            let mut amax = [0.0f64; LANES];
-            // column centres c + 1/2 as floats, stepped by exact additions (an integer to
-            // float conversion per site does not vectorise)
-            let mut xb = [0.5, 1.5, 2.5, 3.5];
-            for ch in row[..nc].chunks_exact(LANES) {
-                for l in 0..LANES {
-                    let p = ch[l];
-                    let xc = xb[l];
-                    xb[l] += LANES as f64;
-                    m0[l] += p;
-                    let wt = (p - PHI_BODY).max(0.0);
-                    ws[l] += wt;
-                    wx[l] += wt * xc;
-                    amax[l] = amax[l].max(p.abs());
-                }
+            let (cm0, cws, cwy, camax) =
+                (&mut cm0[..w], &mut cws[..w], &mut cwy[..w], &mut camax[..w]);
+            for c in 0..w {
+                let p = row[c];
+                // compare-and-select forms (not f64::max, whose NaN rules cost a blend); a NaN
+                // is caught through the sum of phi below
+                let d = p - PHI_BODY;
+                let wt = if d > 0.0 { d } else { 0.0 };
+                cm0[c] += p;
+                cws[c] += wt;
+                cwy[c] += wt * yc;
+                let a = p.abs();
+                camax[c] = if a > camax[c] { a } else { camax[c] };
             }
-            for (c, &p) in row.iter().enumerate().skip(nc) {
-                let wt = (p - PHI_BODY).max(0.0);
-                m0[0] += p;
-                ws[0] += wt;
-                wx[0] += wt * (c as f64 + 0.5);
-                amax[0] = amax[0].max(p.abs());
-            }
-            let m0 = (m0[0] + m0[1]) + (m0[2] + m0[3]);
-            let ws = (ws[0] + ws[1]) + (ws[2] + ws[3]);
-            let wx = (wx[0] + wx[1]) + (wx[2] + wx[3]);
-            let amax = amax[0].max(amax[1]).max(amax[2]).max(amax[3]);
-            // a NaN makes m0 NaN (f64::max drops NaN), an infinity makes it non-finite
-            if !(m0.is_finite() && amax < 25.0 * PHI0) && m.bad.is_none() {
-                m.bad = Some(first_bad(row, r));
-            }
-            m.wsum += ws;
-            m.wx += wx;
-            m.wy += ws * yc;
+        }
+        let mut m = Moments::default();
+        let (mut m0, mut amax) = (0.0, 0.0f64);
+        let mut xc = 0.5;
+        for c in 0..w {
+            m0 += cm0[c];
+            m.wsum += cws[c];
+            m.wx += cws[c] * xc;
+            m.wy += cwy[c];
+            amax = amax.max(camax[c]);
+            xc += 1.0;
+        }
+        // a NaN makes m0 NaN, an infinity makes it non-finite or NaN
+        if !(m0.is_finite() && amax < 25.0 * PHI0) {
+            let bad = (0..g.h)
+                .map(|r| (r, &self.phi[(r + PAD) * s + PAD..][..w]))
+                .find(|(_, row)| row.iter().any(|p| p.is_nan() || p.abs() >= 25.0 * PHI0))
+                .map(|(r, row)| first_bad(row, r))
+                .unwrap_or((f64::NAN, 0, 0));
+            m.bad = Some(bad);
         }
         m.edge_max = self.edge_max(g);
         m

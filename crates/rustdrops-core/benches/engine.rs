@@ -1,0 +1,62 @@
+//! Engine step rate through the public API only (so the same file also builds against older
+//! revisions of the crate, to measure what a change bought): scenes at packing 0.67 (dense) and
+//! 0.1 (dilute, most boxes alone), d = 0.5, 32 x 32 boxes; medians of 7 repeats of 100 steps.
+//!
+//!     cargo bench -p rustdrops-core --bench engine
+
+use std::time::Instant;
+
+use rustdrops_core::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc};
+use rustdrops_core::{InitSpec, Simulation};
+
+fn params(l: usize) -> Params {
+    Params {
+        l,
+        lx: l,
+        r: 8.0,
+        xi: 2.0,
+        eps: 0.05,
+        m: 0.1,
+        d: 0.5,
+        pe: 2.0,
+        dt: 0.5,
+        l_sub: 32,
+        dynamics: Dynamics::CahnHilliard,
+        area_constraint: AreaConstraint::Penalty,
+        mu_area: 1.0,
+        subdomain_bc: SubdomainBc::Periodic,
+        laplacian: Stencil::Five,
+        advection: Advection::Central2,
+    }
+}
+
+fn main() {
+    let threads: usize = std::env::var("BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    for (l, pf) in [(128usize, 0.67), (128, 0.1)] {
+        let init = InitSpec {
+            centers: vec![],
+            packing_fraction: pf,
+            seed: 0,
+            frozen: vec![],
+        };
+        let mut sim = Simulation::new(params(l), &init, threads).unwrap();
+        sim.relax(5.0).unwrap();
+        let sites = (sim.n() * sim.geom.w * sim.geom.h) as f64 * 100.0;
+        let mut t: Vec<f64> = (0..7)
+            .map(|_| {
+                let t0 = Instant::now();
+                sim.advance_n(100).unwrap();
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        println!(
+            "L={l} packing={pf} N={} threads={threads}: {:.3e} site-updates/s (median)",
+            sim.n(),
+            sites / t[3]
+        );
+    }
+}

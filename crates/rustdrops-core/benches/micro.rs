@@ -1,0 +1,67 @@
+//! Per-box costs of the step's pieces on one relaxed 32 x 32 box of the default scene:
+//! `advance` (one explicit step), `recentre_moments`, `moments`. Nanoseconds per call, median
+//! of 9 batches.
+//!
+//!     cargo bench -p rustdrops-core --bench micro
+
+use std::time::Instant;
+
+use rustdrops_core::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc};
+use rustdrops_core::{kernel, InitSpec, Simulation};
+
+fn main() {
+    let p = Params {
+        l: 128,
+        lx: 128,
+        r: 8.0,
+        xi: 2.0,
+        eps: 0.05,
+        m: 0.1,
+        d: 0.5,
+        pe: 2.0,
+        dt: 0.5,
+        l_sub: 32,
+        dynamics: Dynamics::CahnHilliard,
+        area_constraint: AreaConstraint::Penalty,
+        mu_area: 1.0,
+        subdomain_bc: SubdomainBc::Periodic,
+        laplacian: Stencil::Five,
+        advection: Advection::Central2,
+    };
+    let init = InitSpec {
+        centers: vec![],
+        packing_fraction: 0.67,
+        seed: 0,
+        frozen: vec![],
+    };
+    let mut sim = Simulation::new(p.clone(), &init, 1).unwrap();
+    sim.relax(5.0).unwrap();
+    let geo = sim.geom;
+    let k = kernel::Coeffs::new(&p);
+    let vrow: Vec<f64> = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
+    let h = vec![0.1; p.l * p.lx];
+    let mut b = sim.boxes[0].clone();
+    let reps = 2000;
+    let time = |f: &mut dyn FnMut()| {
+        let mut v: Vec<f64> = (0..9)
+            .map(|_| {
+                let t0 = Instant::now();
+                for _ in 0..reps {
+                    f();
+                }
+                t0.elapsed().as_secs_f64() * 1e9 / reps as f64
+            })
+            .collect();
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        v[4]
+    };
+    let adv = time(&mut || kernel::advance(&mut b, &geo, &k, &vrow, &h));
+    let b2 = sim.boxes[0].clone();
+    let rm = time(&mut || {
+        std::hint::black_box(b2.recentre_moments(&geo));
+    });
+    let mm = time(&mut || {
+        std::hint::black_box(b2.moments(&geo));
+    });
+    println!("ns per 32x32 box: advance {adv:.0}, recentre_moments {rm:.0}, moments {mm:.0}");
+}
