@@ -52,6 +52,23 @@ def flow_weighted(run_dir: Path, L: int, t_eq: float) -> float:
     return float(np.sum(rho * 4 * y * (L - y) / L**2) / np.sum(rho))
 
 
+def gamma2_halves(run_dir: Path, t_eq: float) -> tuple[float, float, float]:
+    """gamma2 of |v| over the two halves of the steady window (a run-length check), and the
+    smallest instantaneous V_par(t)/Pe seen after t_eq (does the suspension ever stop?)."""
+    from scipy.stats import kurtosis
+
+    cfg = tomllib.loads((run_dir / "config.toml").read_text())
+    V = cfg["M"] * cfg["eps"] / cfg["L"]
+    t = pl.read_parquet(run_dir / "trajectory.parquet", columns=["t", "vx", "vy"])
+    t = t.filter(pl.col("t") >= t_eq)
+    mid = 0.5 * (t_eq + t["t"].max())
+    out = []
+    for part in (t.filter(pl.col("t") < mid), t.filter(pl.col("t") >= mid)):
+        out.append(float(kurtosis(np.hypot(part["vx"], part["vy"]).to_numpy())))
+    vpar_t = t.group_by("t").agg(pl.col("vx").mean())["vx"].to_numpy() / V / cfg["Pe"]
+    return out[0], out[1], float(vpar_t.min())
+
+
 def main() -> None:
     FIG.mkdir(parents=True, exist_ok=True)
     df = results(MAIN / "runs")
@@ -59,6 +76,11 @@ def main() -> None:
     for r in df.iter_rows(named=True):
         rd = MAIN / "runs" / f"d={r['d']!r}" / f"Pe={r['Pe']!r}" / f"seed={r['seed']}"
         pred.append(flow_weighted(rd, r["L"], r["t_eq"]))
+    halves = [gamma2_halves(MAIN / "runs" / f"d={r['d']!r}" / f"Pe={r['Pe']!r}" /
+                            f"seed={r['seed']}", r["t_eq"]) for r in df.iter_rows(named=True)]
+    df = df.with_columns(pl.Series("gamma2_1st_half", [h[0] for h in halves]),
+                         pl.Series("gamma2_2nd_half", [h[1] for h in halves]),
+                         pl.Series("V_par_min_over_Pe", [h[2] for h in halves]))
     df = df.with_columns(pl.Series("V_par_pred_over_Pe", pred),
                          (pl.col("V_par") / pl.col("Pe")).alias("V_par_over_Pe"),
                          (pl.col("Pe") * pl.col("d")).alias("Pe_d"))
@@ -132,8 +154,10 @@ def main() -> None:
                        title="this model (CH), L = 128, 1 seed: paper's thresholds")
     plot_pe_star(res, FIG / "pe_star.png")
     with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_width_chars=200):
-        print(df.select("d", "Pe", "Pe_d", "V_par_over_Pe", "V_par_pred_over_Pe", "gamma2",
-                        "gamma2_vx", "Psi_L", "Psi_prime", "dy_rms_final", "chi_final"))
+        print(df.select("d", "Pe", "Pe_d", "V_par_over_Pe", "V_par_pred_over_Pe",
+                        "V_par_min_over_Pe", "gamma2", "gamma2_1st_half", "gamma2_2nd_half",
+                        "gamma2_vx", "Psi_L", "Psi_prime", "Psi_6", "dy_rms_final",
+                        "chi_final", "P_max"))
     for name in ("yield", "string"):
         r = res[name]
         for b in r["boundaries"]:
