@@ -330,9 +330,19 @@ def phase_diagram_command(args: argparse.Namespace) -> int:
     for name in ("yield", "string"):
         r = res[name]
         print(f"{name} boundary ({r['observable']} = {r['threshold']:g}):")
+        c = res["data"]
         for b in r["boundaries"]:
-            print(f"  d = {b.d:<6g} Pe* = {b.Pe:.4g} +- {b.Pe_err:.2g}  (Pe*d = "
-                  f"{b.Pe * b.d:.3g})")
+            if math.isfinite(b.Pe):
+                print(f"  d = {b.d:<6g} Pe* = {b.Pe:.4g} +- {b.Pe_err:.2g}  (Pe*d = "
+                      f"{b.Pe * b.d:.3g})")
+                continue
+            v = c[r["observable"]][np.isclose(c["d"], b.d)]
+            v = v[np.isfinite(v)]
+            side = "above" if len(v) and v.min() > r["threshold"] else (
+                "below" if len(v) and v.max() < r["threshold"] else "on both sides")
+            print(f"  d = {b.d:<6g} no crossing: {r['observable']} {side} {r['threshold']:g} "
+                  f"at all {len(v)} Pe (range {v.min():.3g} .. {v.max():.3g})" if len(v) else
+                  f"  d = {b.d:<6g} no data")
         m, e, n = r["Pe_d"]
         A, bexp = r["power_law"]
         print(f"  mean Pe*d = {m:.3g} +- {e:.2g} over {n} d (paper: {PAPER_PE_D[name]}); "
