@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # What each optimisation bought: the engine bench (crates/rustdrops-core/benches/engine.rs, public
 # API only) built against the original engine (commit 7d47185), against this tree before the
-# moments fusion, and against this tree, plus this tree with the AVX2 path and the lone-box
+# moments fusion etc. (first landing, 65abb61), and against this tree, plus this tree with the AVX2 path and the lone-box
 # skip turned off by environment variables; ROUNDS interleaved rounds per variant, 1 thread.
 #   usage: benchmarks/savings.sh OLD_BIN PREFUSE_BIN NEW_BIN [ROUNDS]  > benchmarks/results/savings.txt
 set -u
@@ -11,6 +11,6 @@ for i in $(seq "$ROUNDS"); do
   echo "[original 7d47185]";        BENCH_THREADS=1 "$OLD" | sed 's/^/  /'
   echo "[this tree, no AVX2]";      RUSTDROPS_NO_AVX2=1 BENCH_THREADS=1 "$NEW" | sed 's/^/  /'
   echo "[this tree, no lone skip]"; RUSTDROPS_NO_ALONE=1 BENCH_THREADS=1 "$NEW" | sed 's/^/  /'
-  echo "[this tree before fusing moments into the step]"; BENCH_THREADS=1 "$PRE" | sed 's/^/  /'
+  echo "[first landing 65abb61: before fusing moments into the step, column moments, AVX2 h bands]"; BENCH_THREADS=1 "$PRE" | sed 's/^/  /'
   echo "[this tree]";               BENCH_THREADS=1 "$NEW" | sed 's/^/  /'
 done

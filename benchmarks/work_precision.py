@@ -53,7 +53,7 @@ def run_one(base: dict[str, Any], state: bytes, lap: str, adv: str, dt: float, w
             every: int, threads: int) -> dict[str, Any]:
     cfg = rustdrops.Config(**base, dt=dt, laplacian=lap, advection=adv, threads=threads)
     sim = rustdrops.Simulation(cfg)
-    sim._e.load_fields(state)
+    sim.load_fields(state)
     count = int(round(window / every))
     t0 = time.perf_counter()
     tab = sim.sample(count=count, every=every)

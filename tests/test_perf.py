@@ -105,7 +105,7 @@ def test_load_fields_restarts_under_other_numerics() -> None:
     a = rustdrops.Simulation(cfg)
     a.relax(2)
     b = rustdrops.Simulation(cfg.replace(dt=0.25, laplacian="9pt"))
-    b._e.load_fields(a.state_bytes())
+    b.load_fields(a.state_bytes())
     assert b.t == 0.0
     for i in range(a.n):
         assert np.array_equal(a.box_field(i)[0], b.box_field(i)[0])

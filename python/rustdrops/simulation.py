@@ -141,3 +141,9 @@ class Simulation:
 
     def load_state(self, data: bytes) -> None:
         self._e.load_bytes(data)
+
+    def load_fields(self, data: bytes) -> None:
+        """Load the fields and box positions of a state saved by :meth:`state_bytes` under other
+        numerics (dt, laplacian, advection, ...; same droplets and box size) and reset the
+        clocks to zero: restart one relaxed state with several integrators."""
+        self._e.load_fields(data)
