@@ -452,9 +452,17 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     results: dict[str, dict[str, Any]] = {}
     todo: list[Point] = []
     for p in points:
-        if point_state(out / p.relpath) == "done" and not reanalyse:
-            results[p.relpath] = {"path": p.relpath, "status": "skipped", "seconds": 0.0,
-                                  "error": ""}
+        d = out / p.relpath
+        if point_state(d) == "done" and not reanalyse:
+            # a finished run of another config at the same path is a conflict, not a result
+            same = not (d / "config.toml").is_file() or \
+                _comparable(Config.load(d / "config.toml")) == _comparable(p.config)
+            results[p.relpath] = {"path": p.relpath, "status": "skipped" if same else "failed",
+                                  "seconds": 0.0, "error": "" if same else
+                                  f"{d} holds a finished run with a different config (a key "
+                                  "outside the layout differs); use another --out"}
+            if not same:
+                log(f"{p.relpath}: {results[p.relpath]['error']}")
         else:
             todo.append(p)
     log(f"sweep: {len(points)} points, {len(points) - len(todo)} finished, "
