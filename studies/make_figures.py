@@ -214,49 +214,56 @@ def fss(main_df: pl.DataFrame) -> None:
 
 
 def walls() -> None:
-    runs = WALLS / "runs"
-    files = sorted(runs.glob("**/trajectory.parquet")) if runs.is_dir() else []
-    if not files:
+    """Mobile droplets' V_par(t)/Pe with rough walls (runs: t_sim = 1e5; runs_long: 3e5)."""
+    sets = [(name, sorted(f for n in names if (WALLS / n).is_dir()
+                          for f in (WALLS / n).glob("**/trajectory.parquet")))
+            for name, names in (("t_sim = 1e5", ("runs", "runs_control")),
+                                ("t_sim = 3e5", ("runs_long",)))]
+    sets = [(n, f) for n, f in sets if f]
+    if not sets:
         return
-    fig, ax = plt.subplots(figsize=(5.0, 3.4), dpi=150)
+    fig, axs = plt.subplots(1, len(sets), figsize=(5.0 * len(sets), 3.6), dpi=150,
+                            squeeze=False)
     rows = []
-    for f in files:
-        rd = f.parent
-        cfg = tomllib.loads((rd / "config.toml").read_text())
-        frozen = set(cfg.get("frozen", []))
-        V = cfg.get("M", 0.1) * cfg.get("eps", 0.05) / cfg["L"]
-        t = pl.read_parquet(f, columns=["t", "droplet", "vx"])
-        mob = t.filter(~pl.col("droplet").is_in(list(frozen)))
-        ts = mob.group_by("t").agg(pl.col("vx").mean()).sort("t")
-        # running mean over 2000 time units, so that the trend is visible through the noise
-        w = max(1, int(2000 / cfg["sample_every"]))
-        v = ts["vx"].to_numpy() / V / cfg["Pe"]
-        vs = np.convolve(v, np.ones(w) / w, mode="valid")
-        tt = ts["t"].to_numpy()[w - 1:]
-        lab = (f"{cfg['dynamics'][:2].upper()}"
-               f"{'-' + cfg['area_constraint'][:3] if cfg['dynamics'] == 'allen-cahn' else ''}"
-               f" Pe={cfg['Pe']:g}{' walls' if frozen else ' no walls'}")
-        ax.plot(tt, vs, lw=1, ls="-" if frozen else "--", label=lab)
-        half = ts["t"].to_numpy() >= cfg["t_sim"] / 2
-        last = ts["t"].to_numpy() >= 0.9 * cfg["t_sim"]
-        rows.append({"dynamics": cfg["dynamics"], "area_constraint": cfg["area_constraint"],
-                     "Pe": float(cfg["Pe"]), "Pe_d": float(cfg["Pe"]) * cfg["d"],
-                     "walls": bool(frozen), "t_sim": float(cfg["t_sim"]),
-                     "V_par_mobile_over_Pe_2nd_half": float(v[half].mean()),
-                     "V_par_mobile_over_Pe_last_10pct": float(v[last].mean()),
-                     "V_par_mobile_over_Pe_first_10pct": float(
-                         v[ts["t"].to_numpy() <= 0.1 * cfg["t_sim"]].mean())})
-    ax.set_xlabel("t")
-    ax.set_ylabel(r"mobile droplets' $V_\parallel$ / Pe (running mean)")
-    ax.set_ylim(bottom=min(0, ax.get_ylim()[0]))
-    ax.legend(fontsize=5, ncol=2)
-    ax.set_title("extension: rough walls of frozen droplets (d = 0.5, L = 128)", fontsize=7)
+    for ax, (name, files) in zip(axs[0], sets, strict=True):
+        for f in files:
+            rd = f.parent
+            if (rd / "error.txt").is_file() or (rd / "parts").is_dir():
+                continue  # failed or unfinished
+            cfg = tomllib.loads((rd / "config.toml").read_text())
+            frozen = set(cfg.get("frozen", []))
+            V = cfg.get("M", 0.1) * cfg.get("eps", 0.05) / cfg["L"]
+            t = pl.read_parquet(f, columns=["t", "droplet", "vx"])
+            mob = t.filter(~pl.col("droplet").is_in(list(frozen)))
+            ts = mob.group_by("t").agg(pl.col("vx").mean()).sort("t")
+            # running mean over 2000 time units, so that the trend shows through the noise
+            w = max(1, int(2000 / cfg["sample_every"]))
+            v = ts["vx"].to_numpy() / V / cfg["Pe"]
+            tt = ts["t"].to_numpy()
+            vs = np.convolve(v, np.ones(w) / w, mode="valid")
+            dyn = cfg["dynamics"]
+            lab = (f"{'AC-' + cfg['area_constraint'][:3] if dyn == 'allen-cahn' else 'CH'}"
+                   f" Pe={cfg['Pe']:g}{' walls' if frozen else ' no walls'}")
+            ax.plot(tt[w - 1:], vs, lw=1, ls="-" if frozen else "--", label=lab)
+            T = cfg["t_sim"]
+            rows.append({"set": name, "dynamics": dyn, "area_constraint": cfg["area_constraint"],
+                         "Pe": float(cfg["Pe"]), "Pe_d": float(cfg["Pe"]) * cfg["d"],
+                         "walls": bool(frozen), "t_sim": float(T),
+                         "Vpar_over_Pe_first_10pct": float(v[tt <= 0.1 * T].mean()),
+                         "Vpar_over_Pe_2nd_half": float(v[tt >= 0.5 * T].mean()),
+                         "Vpar_over_Pe_last_10pct": float(v[tt >= 0.9 * T].mean())})
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel("t")
+        ax.set_ylabel(r"mobile droplets' $V_\parallel$ / Pe (running mean)")
+        ax.legend(fontsize=5, ncol=2)
+        ax.set_title(f"extension: rough walls of frozen droplets (d = 0.5, L = 128), {name}",
+                     fontsize=7)
     fig.tight_layout()
     fig.savefig(FIG / "rough_walls.png")
     plt.close(fig)
-    tab = pl.DataFrame(rows).sort("walls", "dynamics", "area_constraint", "Pe")
+    tab = pl.DataFrame(rows).sort("set", "walls", "dynamics", "area_constraint", "Pe")
     tab.write_parquet(WALLS / "results.parquet")
-    with pl.Config(tbl_cols=-1, tbl_width_chars=200):
+    with pl.Config(tbl_cols=-1, tbl_width_chars=200, tbl_rows=-1):
         print(tab)
 
 

@@ -2,7 +2,7 @@
 five droplets per wall moved onto the wall and frozen (rough walls). Rerun:
     python3 studies/rough_walls/make_sweep.py
     rustdrops sweep studies/rough_walls/sweep.toml --out studies/rough_walls/runs --workers 1
-    rustdrops sweep studies/rough_walls/control.toml --out studies/rough_walls/runs --workers 1
+    rustdrops sweep studies/rough_walls/control.toml --out studies/rough_walls/runs_control --workers 1
     rustdrops sweep studies/rough_walls/long.toml --out studies/rough_walls/runs_long --workers 1
 """
 
