@@ -2,16 +2,16 @@
 five droplets per wall moved onto the wall and frozen (rough walls). Rerun:
     python3 studies/rough_walls/make_sweep.py
     rustdrops sweep studies/rough_walls/sweep.toml --out studies/rough_walls/runs --workers 1
-    rustdrops sweep studies/rough_walls/control.toml --out studies/rough_walls/runs_control --workers 1
+    rustdrops sweep studies/rough_walls/control.toml --workers 1 \
+        --out studies/rough_walls/runs_control
     rustdrops sweep studies/rough_walls/long.toml --out studies/rough_walls/runs_long --workers 1
 """
 
 from pathlib import Path
 
 import numpy as np
-import tomli_w
-
 import rustdrops
+import tomli_w
 
 L, R, N_WALL = 128, 8.0, 5
 cfg = rustdrops.Config(L=L, d=0.5, seed=0)
