@@ -158,10 +158,15 @@ def test_sweep_end_to_end_on_localcluster_with_kill_and_resume(tmp_path: Path) -
 
 def test_finished_run_of_another_config_is_a_conflict_not_a_result(tmp_path: Path) -> None:
     # same directory (layout keys equal), a key outside the layout differs: never skipped
-    spec = SweepSpec.from_dict({"base": {**TINY, "mu_area": 2.0}, "grid": {"Pe": [1.0]}})
+    spec = SweepSpec.from_dict({"base": {**TINY, "eps": 0.04}, "grid": {"Pe": [1.0]}})
     d = tmp_path / "Pe=1.0"
     d.mkdir()
-    expand(spec)[0].config.replace(mu_area=1.0).save(d / "config.toml")
+    cfg = expand(spec)[0].config
+    # the area terms do not enter Cahn-Hilliard: not a conflict
+    cfg.replace(mu_area=3.0, area_constraint="lagrange").save(d / "config.toml")
+    pq.write_table(pa.table({"Pe": [1.0]}), d / "observables.parquet")
+    assert run_sweep(spec, tmp_path, log=lambda s: None)["Pe=1.0"]["status"] == "skipped"
+    cfg.replace(eps=0.05).save(d / "config.toml")
     pq.write_table(pa.table({"Pe": [1.0]}), d / "observables.parquet")
     res = run_sweep(spec, tmp_path, workers=1, log=lambda s: None)
     assert res["Pe=1.0"]["status"] == "failed" and "different config" in res["Pe=1.0"]["error"]
