@@ -1,6 +1,7 @@
 //! Engine step rate through the public API only (so the same file also builds against older
 //! revisions of the crate, to measure what a change bought): scenes at packing 0.67 (dense) and
-//! 0.1 (dilute, most boxes alone), d = 0.5, 32 x 32 boxes; medians of 7 repeats of 100 steps.
+//! 0.1 (dilute), d = 0.5, 32 x 32 boxes (or only L = $BENCH_L at 0.67); medians of 7 repeats
+//! of 100 steps; threads from $BENCH_THREADS (default 1).
 //!
 //!     cargo bench -p rustdrops-core --bench engine
 
@@ -35,7 +36,12 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    for (l, pf) in [(128usize, 0.67), (128, 0.1)] {
+    let scenes: Vec<(usize, f64)> = match std::env::var("BENCH_L").ok().and_then(|s| s.parse().ok())
+    {
+        Some(l) => vec![(l, 0.67)],
+        None => vec![(128, 0.67), (128, 0.1)],
+    };
+    for (l, pf) in scenes {
         let init = InitSpec {
             centers: vec![],
             packing_fraction: pf,

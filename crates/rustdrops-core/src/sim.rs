@@ -87,6 +87,9 @@ pub struct Simulation {
     pub relax_steps: u64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     threads: usize,
+    /// box origins for which the `alone` flags were last computed (they change only when a box
+    /// moves; comparing N pairs is much cheaper than the sorted sweep)
+    alone_at: Vec<(i64, i64)>,
 }
 
 /// Periodic distance in x, plain in y.
@@ -244,6 +247,7 @@ impl Simulation {
             relax_steps: 0,
             pool,
             threads,
+            alone_at: Vec::new(),
         })
     }
 
@@ -285,7 +289,16 @@ impl Simulation {
     /// fields, computed in the same parallel pass while each box is still in cache (saves a
     /// pass over all boxes and one thread synchronisation per time unit).
     fn step_once(&mut self, flow: bool, moments: bool) -> Option<Vec<Moments>> {
-        crate::subdomain::mark_alone(&mut self.boxes, &self.geom);
+        if self.alone_at.len() != self.boxes.len()
+            || self
+                .boxes
+                .iter()
+                .zip(&self.alone_at)
+                .any(|(b, &(x, y))| b.ox != x || b.oy != y)
+        {
+            crate::subdomain::mark_alone(&mut self.boxes, &self.geom);
+            self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
+        }
         self.build_h();
         let geo = self.geom;
         let k = self.coeffs;
