@@ -141,6 +141,17 @@ def test_non_finite_field_is_caught_with_time_droplet_and_cause() -> None:
         sim.advance(5)
 
 
+def test_check_interval_is_configurable() -> None:
+    """check_every = 10: a NaN planted at t = 0 is reported at the first check, t = 10."""
+    sim = Simulation(small(centers=[(20.0, 20.0)], check_every=10))
+    f, _ = sim.box_field(0)
+    f[5, 5] = np.inf
+    sim.set_box_field(0, f)
+    sim.advance(5)                     # no check yet
+    with pytest.raises(rustdrops.BlowupError, match=r"at t = 10 "):
+        sim.advance(10)
+
+
 def test_run_that_fails_midway_keeps_what_it_sampled(tmp_path: Path) -> None:
     # a soft droplet in strong shear deforms past a deliberately small subdomain
     c = Config(L=64, d=3.0, Pe=1200.0, L_sub=24, centers=[(32.0, 12.0)], t_relax=0,

@@ -65,6 +65,7 @@ class Config:
     centers: list[tuple[float, float]] | None = None
     frozen: list[int] = field(default_factory=list)
     threads: int = 0
+    check_every: int = 1
     # --- outputs
     overlap_every: int | None = None
     overlap_dy: int = 2
@@ -174,6 +175,9 @@ class Config:
             )
         if self.seed < 0 or self.seed >= 2**63:
             raise ConfigError(f"seed: must be in [0, 2**63), got {self.seed}", "seed")
+        if not 1 <= self.check_every <= 1_000_000:
+            raise ConfigError(f"check_every: must be in [1, 1000000] time units, got "
+                              f"{self.check_every}", "check_every")
         if not 0 <= self.threads <= 1024:
             raise ConfigError(f"threads: must be in [0, 1024] (0 = all cores), got {self.threads}",
                               "threads")
@@ -357,7 +361,8 @@ _KINDS = {
     "dynamics": "str", "area_constraint": "str", "mu_area": "float", "subdomain_bc": "str",
     "laplacian": "str", "advection": "str", "t_relax": "float", "t_sim": "float",
     "sample_every": "int", "seed": "int", "centers": "centers", "frozen": "intlist",
-    "threads": "int", "overlap_every": "int", "overlap_dy": "int", "snapshot_every": "int",
+    "threads": "int", "check_every": "int", "overlap_every": "int", "overlap_dy": "int",
+    "snapshot_every": "int",
     "flush_every": "int", "checkpoint_every": "int",
 }
 _OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every", "mu_area"}

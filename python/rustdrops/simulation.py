@@ -33,6 +33,7 @@ class Simulation:
             cfg.seed,
             cfg.threads,
         )
+        self._e.set_check_every(cfg.check_every)
 
     # ------------------------------------------------------------------ state
     @property

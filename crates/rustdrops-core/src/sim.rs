@@ -85,6 +85,8 @@ pub struct Simulation {
     pub step: u64,
     /// relaxation steps done at Pe = 0
     pub relax_steps: u64,
+    /// health checks (and recentring) every this many time units
+    check_every: u64,
     pool: std::sync::Arc<rayon::ThreadPool>,
     threads: usize,
     /// box origins for which the `alone` flags were last computed (they change only when a box
@@ -245,6 +247,7 @@ impl Simulation {
             params,
             step: 0,
             relax_steps: 0,
+            check_every: 1,
             pool,
             threads,
             alone_at: Vec::new(),
@@ -256,6 +259,19 @@ impl Simulation {
     }
     pub fn threads(&self) -> usize {
         self.threads
+    }
+
+    /// Run the health checks (non-finite or runaway fields, droplets at their box edge) and the
+    /// recentring every `n` time units (default 1).
+    pub fn set_check_every(&mut self, n: u64) -> Result<()> {
+        if !(1..=1_000_000).contains(&n) {
+            return Err(Error::config(
+                "check_every",
+                format!("must be in [1, 1000000] time units, got {n}"),
+            ));
+        }
+        self.check_every = n;
+        Ok(())
     }
     /// Time since the flow was switched on.
     pub fn time(&self) -> f64 {
@@ -379,7 +395,7 @@ impl Simulation {
     }
 
     fn advance_steps(&mut self, n: u64, flow: bool) -> Result<()> {
-        let per = self.params.steps_per_unit();
+        let per = self.params.steps_per_unit() * self.check_every;
         let pool = std::sync::Arc::clone(&self.pool);
         let mut res = Ok(());
         pool.install(|| {

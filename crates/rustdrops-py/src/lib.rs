@@ -204,6 +204,10 @@ impl Engine {
         derived(py, &self.sim.params)
     }
 
+    fn set_check_every(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        self.sim.set_check_every(n).map_err(|e| raise(py, e))
+    }
+
     fn set_pe(&mut self, py: Python<'_>, pe: f64) -> PyResult<()> {
         self.sim.set_pe(pe).map_err(|e| raise(py, e))
     }
