@@ -36,6 +36,7 @@ from rustdrops.sweep import (
     point_state,
     run_sweep,
     site_updates,
+    unify_observables,
 )
 
 TINY = {"L": 48, "t_relax": 50, "t_sim": 200, "sample_every": 10}
@@ -80,6 +81,20 @@ def test_hive_scan_has_one_dtype_per_column(tmp_path: Path) -> None:
     df = load_results(tmp_path)
     assert df.schema["Pe"] == pl.Float64 and df.schema["seed"] == pl.Int64
     assert sorted(df["Pe"].to_list()) == [2.0, 2.5]
+    # files with different columns (an optional config key set in one run only, an int in one
+    # and a float in the other) cannot share a plain scan until unified
+    f0, f1 = sorted(tmp_path.glob("**/observables.parquet"))
+    pq.write_table(pq.read_table(f0).append_column("mu_area", pa.array([1.0]))
+                   .append_column("n", pa.array([3])), f0)
+    pq.write_table(pq.read_table(f1).append_column("n", pa.array([2.5])), f1)
+    with pytest.raises(pl.exceptions.PolarsError):
+        pl.scan_parquet(str(tmp_path / "**" / "observables.parquet"),
+                        hive_partitioning=True).collect()
+    assert unify_observables(tmp_path) == 2
+    df = pl.scan_parquet(str(tmp_path / "**" / "observables.parquet"),
+                         hive_partitioning=True).collect().sort("Pe")
+    assert df["mu_area"].to_list() == [1.0, None] and df.schema["n"] == pl.Float64
+    assert unify_observables(tmp_path) == 0
 
 
 # ---------------------------------------------------------------------------- end to end

@@ -472,6 +472,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         f"{len(todo)} to run -> {out}")
     write_status(out, points, results)
     if not todo:
+        unify_observables(out)
         return results
     local = not scheduler and not spec.cluster
     client, cluster = make_client(scheduler, workers if local else None, spec.cluster, log)
@@ -502,10 +503,55 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         client.close()
         if cluster is not None:
             cluster.close()
+    unify_observables(out)
     failed = [r for r in results.values() if r["status"] == "failed"]
     if failed:
         log(f"sweep: {len(failed)} point(s) failed; see {out / STATUS} and their error.txt")
     return results
+
+
+def _common_type(types: list[pa.DataType]) -> pa.DataType:
+    uniq = list(dict.fromkeys(t for t in types if not pa.types.is_null(t)))
+    if not uniq:
+        return pa.null()
+    if len(uniq) == 1:
+        return uniq[0]
+    if all(pa.types.is_integer(t) or pa.types.is_floating(t) for t in uniq):
+        return pa.float64()
+    return pa.string()
+
+
+def unify_observables(out: str | Path) -> int:
+    """Give every observables.parquet of a sweep the same columns and types (the union; a
+    missing column is null), so that one hive scan reads them all. Points analysed by
+    different versions of the analysis, or whose configs leave different optional keys unset,
+    otherwise differ. Returns the number of files rewritten."""
+    files = sorted(Path(out).glob(f"**/{OBSERVABLES}"))
+    schemas = {f: pq.read_schema(f) for f in files}
+    types: dict[str, list[pa.DataType]] = {}
+    for sch in schemas.values():
+        for fld in sch:
+            types.setdefault(fld.name, []).append(fld.type)
+    target = {k: _common_type(v) for k, v in types.items()}
+    n = 0
+    for f, sch in schemas.items():
+        if sch.names == list(target) and all(sch.field(k).type == t for k, t in target.items()):
+            continue
+        tab = pq.read_table(f)
+        cols = {}
+        for k, t in target.items():
+            if k in tab.column_names:
+                c = tab.column(k)
+                cols[k] = c if c.type == t else (c.cast(t) if not pa.types.is_string(t)
+                                                 else pa.array([None if v is None else str(v)
+                                                                for v in c.to_pylist()], t))
+            else:
+                cols[k] = pa.nulls(tab.num_rows, t)
+        tmp = f.with_name(f.name + ".tmp")
+        pq.write_table(pa.table(cols), tmp)
+        os.replace(tmp, f)
+        n += 1
+    return n
 
 
 def load_results(out: str | Path) -> Any:
