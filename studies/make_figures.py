@@ -85,6 +85,10 @@ def main() -> None:
                          (pl.col("V_par") / pl.col("Pe")).alias("V_par_over_Pe"),
                          (pl.col("Pe") * pl.col("d")).alias("Pe_d"))
     df.write_parquet(MAIN / "results.parquet")
+    runs_df = df
+    # the curves show the mean over seeds at each (d, Pe)
+    num = [c for c, t in df.schema.items() if t.is_numeric() and c not in ("d", "Pe", "seed")]
+    df = df.group_by("d", "Pe").agg([pl.col(c).mean() for c in num]).sort("d", "Pe")
     ds = sorted(df["d"].unique().to_list())
     cmap = plt.get_cmap("viridis")
     colours = {d: cmap(i / max(len(ds) - 1, 1)) for i, d in enumerate(ds)}
@@ -165,7 +169,7 @@ def main() -> None:
         print(f"{name}: mean Pe*d = {r['Pe_d']}, power law (A, b) = {r['power_law']}")
 
     walls()
-    fss(df)
+    fss(runs_df)
 
 
 def fss(main_df: pl.DataFrame) -> None:
@@ -176,7 +180,8 @@ def fss(main_df: pl.DataFrame) -> None:
         return
     small = load_results(runs).select("L", "Pe", "Psi_prime")
     big = main_df.filter(pl.col("d") == 0.5).select("L", "Pe", "Psi_prime")
-    data = pl.concat([small, big], how="vertical_relaxed").drop_nulls().sort("L", "Pe")
+    data = (pl.concat([small, big], how="vertical_relaxed").drop_nulls()
+            .group_by("L", "Pe").agg(pl.col("Psi_prime").mean()).sort("L", "Pe"))
     data.write_parquet(FSS / "results.parquet")
     if data["L"].n_unique() < 2:
         return
