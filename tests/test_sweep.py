@@ -289,6 +289,12 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
     assert np.allclose(s["Pe_d"].to_numpy(), 4.25)  # linear interpolation of 4/x
     assert (tmp_path / "phase_diagram.png").stat().st_size > 1000
     assert (tmp_path / "Pe_star.png").is_file()
+    assert main(["phase-diagram", str(tmp_path), "--bootstrap", "5", "--select", "seed=1",
+                 "--out", str(tmp_path / "s1")]) == 0
+    assert pl.read_parquet(tmp_path / "s1" / "phase_boundaries.parquet").height == 4
+    capsys.readouterr()
+    assert main(["phase-diagram", str(tmp_path), "--select", "seed=9"]) == 2
+    assert "no runs" in capsys.readouterr().err
 
 
 def test_slurm_section_builds_a_job_script() -> None:

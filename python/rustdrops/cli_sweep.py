@@ -56,6 +56,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--seed", type=int, default=0, help="bootstrap RNG seed")
     q.add_argument("--out", type=Path, default=None,
                    help="where to write the table and figures (default: DIR)")
+    q.add_argument("--select", action="append", default=[], metavar="KEY=VALUE",
+                   help="use only the runs with this value of a column (repeatable), e.g. "
+                   "--select L=128; all runs at one (d, Pe) are otherwise treated as seeds")
     q.add_argument("--fss", action="store_true",
                    help="also fit the finite-size-scaling collapse of Psi_prime over L "
                    "(needs several L at one d)")

@@ -199,14 +199,24 @@ def fss_fit(L: Sequence[float], pe: Sequence[float], psi: Sequence[float],
 
 
 # ---------------------------------------------------------------------------- from a sweep
-def _columns(out: Path, names: Sequence[str]) -> dict[str, np.ndarray]:
+def _columns(out: Path, names: Sequence[str], select: dict[str, Any] | None = None
+             ) -> dict[str, np.ndarray]:
+    """Columns of a sweep's table, keeping only the rows where each ``select`` key equals
+    its value (e.g. {"L": 128}: runs at the same (d, Pe) count as seeds otherwise)."""
+    import polars as pl
+
+    from .errors import ConfigError
     from .sweep import load_results
 
     df = load_results(out)
+    for k, v in (select or {}).items():
+        if k not in df.columns:
+            raise ConfigError(f"--select: no column {k!r} in the sweep table", "--select")
+        df = df.filter(pl.col(k) == v)
+    if df.height == 0:
+        raise ConfigError(f"phase-diagram: no runs in {out} match {select}", "--select")
     missing = [n for n in names if n not in df.columns]
     if missing:
-        from .errors import ConfigError
-
         raise ConfigError(f"phase-diagram: {out} observables lack column(s) {missing} "
                           f"(have: {', '.join(df.columns)})", missing[0])
     return {n: df[n].cast(float).to_numpy() for n in names}
@@ -214,10 +224,11 @@ def _columns(out: Path, names: Sequence[str]) -> dict[str, np.ndarray]:
 
 def phase_table(out: str | Path, yield_obs: str = "V_par", yield_thr: float = 2.5e-3,
                 string_obs: str = "gamma2", string_thr: float = 1.0, n_boot: int = 500,
-                seed: int = 0) -> dict[str, Any]:
-    """Both boundaries of a sweep directory, their mean Pe*d and the Pe*(d) power law."""
+                seed: int = 0, select: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Both boundaries of a sweep directory, their mean Pe*d and the Pe*(d) power law. All
+    runs at one (d, Pe) are treated as seeds: fix any other varying key with ``select``."""
     out = Path(out)
-    c = _columns(out, ["d", "Pe", yield_obs, string_obs])
+    c = _columns(out, ["d", "Pe", yield_obs, string_obs], select)
     res: dict[str, Any] = {"data": c}
     for name, obs, thr in (("yield", yield_obs, yield_thr), ("string", string_obs, string_thr)):
         bs = boundaries(c["d"], c["Pe"], c[obs], thr, n_boot, seed)
@@ -322,8 +333,18 @@ def plot_pe_star(res: dict[str, Any], path: Path) -> None:
 def phase_diagram_command(args: argparse.Namespace) -> int:
     out = args.out or args.dir
     out.mkdir(parents=True, exist_ok=True)
+    from .config import parse_value
+    from .errors import ConfigError
+
+    select: dict[str, Any] = {}
+    for item in args.select:
+        if "=" not in item:
+            raise ConfigError(f"--select: expected KEY=VALUE, got {item!r}", "--select")
+        k, v = item.split("=", 1)
+        select[k.strip()] = parse_value(v.strip())
     res = phase_table(args.dir, args.yield_observable, args.yield_threshold,
-                      args.string_observable, args.string_threshold, args.bootstrap, args.seed)
+                      args.string_observable, args.string_threshold, args.bootstrap, args.seed,
+                      select)
     write_boundaries(res, out / "phase_boundaries.parquet")
     plot_phase_diagram(res, out / "phase_diagram.png")
     plot_pe_star(res, out / "Pe_star.png")
@@ -348,7 +369,8 @@ def phase_diagram_command(args: argparse.Namespace) -> int:
         print(f"  mean Pe*d = {m:.3g} +- {e:.2g} over {n} d (paper: {PAPER_PE_D[name]}); "
               f"Pe* = {A:.3g} d^-{bexp:.3g}")
     if args.fss:
-        c = _columns(args.dir, ["d", "Pe", "L", "Psi_prime"])
+        c = _columns(args.dir, ["d", "Pe", "L", "Psi_prime"],
+                     {k: v for k, v in select.items() if k != "L"})
         sel = np.ones(len(c["d"]), bool) if args.fss_d is None else np.isclose(c["d"],
                                                                               args.fss_d)
         f = fss_fit(c["L"][sel], c["Pe"][sel], c["Psi_prime"][sel])
