@@ -223,7 +223,8 @@ def point_state(run_dir: Path) -> str:
 
 def _comparable(cfg: Config) -> dict[str, Any]:
     d = cfg.to_dict()
-    d.pop("threads", None)  # does not change the results
+    for k in ("threads", "checkpoint_every", "flush_every"):  # do not change the results
+        d.pop(k, None)
     if cfg.dynamics == "cahn-hilliard":  # the area terms act only under Allen-Cahn
         d.pop("area_constraint", None)
         d.pop("mu_area", None)
