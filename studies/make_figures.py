@@ -155,7 +155,7 @@ def main() -> None:
     res = phase_table(MAIN / "runs")
     write_boundaries(res, MAIN / "phase_boundaries.parquet")
     plot_phase_diagram(res, FIG / "phase_diagram.png",
-                       title="this model (CH), L = 128, 1-2 seeds per point: the paper's thresholds")
+                       title="this model (CH), L = 128, 1-2 seeds per point: paper's thresholds")
     plot_pe_star(res, FIG / "pe_star.png")
     with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_width_chars=200):
         print(df.select("d", "Pe", "Pe_d", "V_par_over_Pe", "V_par_pred_over_Pe",
