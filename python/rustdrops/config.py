@@ -21,6 +21,7 @@ AREA_CONSTRAINTS = ("penalty", "lagrange", "none")
 SUBDOMAIN_BCS = ("periodic", "noflux", "dirichlet")
 LAPLACIANS = ("5pt", "9pt")
 ADVECTIONS = ("central2", "central4")
+INTEGRATORS = ("euler", "imex")
 
 
 def auto_l_sub(R: float, xi: float) -> int:
@@ -57,6 +58,7 @@ class Config:
     subdomain_bc: str = "periodic"
     laplacian: str = "5pt"
     advection: str = "central2"
+    integrator: str = "euler"
     # --- run control (time units)
     t_relax: float = 1e4
     t_sim: float = 1e5
@@ -149,6 +151,7 @@ class Config:
             ("subdomain_bc", SUBDOMAIN_BCS),
             ("laplacian", LAPLACIANS),
             ("advection", ADVECTIONS),
+            ("integrator", INTEGRATORS),
         ):
             v = getattr(self, key)
             if v not in allowed:
@@ -280,6 +283,7 @@ class Config:
             "dynamics": self.dynamics, "area_constraint": self.area_constraint,
             "mu_area": self.mu_area_, "subdomain_bc": self.subdomain_bc,
             "laplacian": self.laplacian, "advection": self.advection,
+            "integrator": self.integrator,
         }
 
     # ------------------------------------------------------------------ (de)serialisation
@@ -359,7 +363,7 @@ _KINDS = {
     "L": "int", "Lx": "int", "R": "float", "xi": "float", "eps": "float", "M": "float",
     "d": "float", "Pe": "float", "packing_fraction": "float", "dt": "float", "L_sub": "int",
     "dynamics": "str", "area_constraint": "str", "mu_area": "float", "subdomain_bc": "str",
-    "laplacian": "str", "advection": "str", "t_relax": "float", "t_sim": "float",
+    "laplacian": "str", "advection": "str", "integrator": "str", "t_relax": "float", "t_sim": "float",
     "sample_every": "int", "seed": "int", "centers": "centers", "frozen": "intlist",
     "threads": "int", "check_every": "int", "overlap_every": "int", "overlap_dy": "int",
     "snapshot_every": "int",

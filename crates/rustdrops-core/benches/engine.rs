@@ -7,7 +7,9 @@
 
 use std::time::Instant;
 
-use rustdrops_core::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc};
+use rustdrops_core::params::{
+    Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, SubdomainBc,
+};
 use rustdrops_core::{InitSpec, Simulation};
 
 fn params(l: usize) -> Params {
@@ -28,6 +30,7 @@ fn params(l: usize) -> Params {
         subdomain_bc: SubdomainBc::Periodic,
         laplacian: Stencil::Five,
         advection: Advection::Central2,
+        integrator: Integrator::Euler,
     }
 }
 

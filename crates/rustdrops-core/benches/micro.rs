@@ -6,7 +6,9 @@
 
 use std::time::Instant;
 
-use rustdrops_core::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc};
+use rustdrops_core::params::{
+    Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, SubdomainBc,
+};
 use rustdrops_core::{kernel, InitSpec, Simulation};
 
 fn main() {
@@ -27,6 +29,7 @@ fn main() {
         subdomain_bc: SubdomainBc::Periodic,
         laplacian: Stencil::Five,
         advection: Advection::Central2,
+        integrator: Integrator::Euler,
     };
     let init = InitSpec {
         centers: vec![],

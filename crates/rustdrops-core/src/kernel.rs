@@ -9,11 +9,14 @@
 // LLVM vectorises without bounds checks.
 #![allow(clippy::needless_range_loop)]
 
-use crate::params::{Advection, AreaConstraint, Dynamics, Params, Stencil, PHI0};
+use std::sync::Arc;
+
+use crate::imex::Spectral;
+use crate::params::{Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, PHI0};
 use crate::subdomain::{fill_ghosts, Geom, Moments, Subdomain, PAD};
 
 /// Constants of one step, shared by all droplets.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Coeffs {
     pub alpha: f64,
     pub kappa: f64,
@@ -27,6 +30,10 @@ pub struct Coeffs {
     pub a0: f64,
     pub stencil: Stencil,
     pub advection: Advection,
+    /// Stabilisation constant S of the semi-implicit step.
+    pub s_stab: f64,
+    /// Transform tables of the semi-implicit step (`None`: explicit Euler).
+    pub spectral: Option<Arc<Spectral>>,
 }
 
 impl Coeffs {
@@ -43,6 +50,21 @@ impl Coeffs {
             a0: std::f64::consts::PI * p.r * p.r,
             stencil: p.laplacian,
             advection: p.advection,
+            s_stab: p.imex_s(),
+            spectral: match p.integrator {
+                Integrator::Euler => None,
+                Integrator::Imex => {
+                    let (w, h) = p.box_dims();
+                    Some(Arc::new(Spectral::new(
+                        w,
+                        h,
+                        p.dt,
+                        p.m,
+                        p.imex_s(),
+                        p.kappa(),
+                    )))
+                }
+            },
         }
     }
 }
@@ -452,6 +474,13 @@ unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], 
 
 #[inline(always)]
 fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
+    if let Some(sp) = &k.spectral {
+        match k.advection {
+            Advection::Central2 => advance_imex::<false>(b, geo, k, sp, vrow, hglob),
+            Advection::Central4 => advance_imex::<true>(b, geo, k, sp, vrow, hglob),
+        }
+        return;
+    }
     match (k.stencil, k.advection) {
         (Stencil::Five, Advection::Central2) => {
             advance_generic::<false, false>(b, geo, k, vrow, hglob)
@@ -466,4 +495,81 @@ fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &
             advance_generic::<true, true>(b, geo, k, vrow, hglob)
         }
     }
+}
+
+/// G = mu_nl(phi) - S phi on one row segment (no Laplacian: the kappa term is implicit).
+#[inline(always)]
+fn g_seg<const OVL: bool>(out: &mut [f64], c: &[f64], hl: &[f64], k: &Coeffs) {
+    let (a, e2, st) = (k.alpha, 2.0 * k.eps, k.s_stab);
+    let (h1, h2) = (1.5 * PHI0, 0.5 * PHI0 * PHI0);
+    let n = out.len();
+    let c = &c[..n];
+    if OVL {
+        let hl = &hl[..n];
+        for i in 0..n {
+            let p = c[i];
+            out[i] = a * p * (p * p - h1 * p + h2) + e2 * p * (hl[i] - p * p) - st * p;
+        }
+    } else {
+        for i in 0..n {
+            let p = c[i];
+            out[i] = a * p * (p * p - h1 * p + h2) - st * p;
+        }
+    }
+}
+
+/// One stabilised semi-implicit Cahn–Hilliard step of one box (see [`crate::imex`]): explicit
+/// nonlinear part and advection, implicit kappa lap^2 + S lap, solved exactly by the box's
+/// transforms. Needs wrapped x edges and mirrored y edges (checked by `Params::validate`).
+#[inline(always)]
+fn advance_imex<const C4: bool>(
+    b: &mut Subdomain,
+    geo: &Geom,
+    k: &Coeffs,
+    sp: &Spectral,
+    vrow: &[f64],
+    hglob: &[f64],
+) {
+    let xe = geo.x_edge();
+    let ye = geo.y_edges(b.oy);
+    fill_ghosts(&mut b.phi, geo, xe, ye);
+    let s = geo.stride();
+    let (w, h) = (geo.w, geo.h);
+    let lx = geo.lx;
+    let x0 = b.gx0(geo);
+    let n1 = w.min(lx - x0);
+    {
+        let (phi, g) = (&b.phi, &mut b.mu);
+        for r in 0..h {
+            let o = (r + PAD) * s + PAD;
+            let c = &phi[o..][..w];
+            let out = &mut g[o..][..w];
+            if b.alone {
+                g_seg::<false>(out, c, &[], k);
+            } else {
+                let hrow = &hglob[(b.oy as usize + r) * lx..][..lx];
+                g_seg::<true>(&mut out[..n1], c, &hrow[x0..], k);
+                if n1 < w {
+                    g_seg::<true>(&mut out[n1..], &c[n1..], hrow, k);
+                }
+            }
+        }
+    }
+    fill_ghosts(&mut b.mu, geo, xe, ye);
+    if b.scratch.len() != 2 * w * h {
+        b.scratch = vec![0.0; 2 * w * h];
+    }
+    let (ra, rb) = b.scratch.split_at_mut(w * h);
+    let (dt, dtm) = (k.dt, k.dt * k.m);
+    for r in 0..h {
+        let vy = vrow[b.oy as usize + r];
+        let p = Rows::new(&b.phi, s, w, r);
+        let q = Rows::new(&b.mu, s, w, r);
+        let out = &mut ra[r * w..][..w];
+        for i in 0..w {
+            out[i] = p.c[i] - dt * vy * p.ddx::<C4>(i) + dtm * q.lap::<false>(i);
+        }
+    }
+    sp.solve(ra, rb, &mut b.next, PAD * s + PAD, s);
+    std::mem::swap(&mut b.phi, &mut b.next);
 }

@@ -7,6 +7,7 @@
 //! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
 
 pub mod error;
+pub mod imex;
 pub mod kernel;
 pub mod params;
 pub mod refkernel;
@@ -15,5 +16,7 @@ pub mod sim;
 pub mod subdomain;
 
 pub use error::{Error, Result};
-pub use params::{Advection, AreaConstraint, Dynamics, Params, Stencil, SubdomainBc, PHI0};
+pub use params::{
+    Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, SubdomainBc, PHI0,
+};
 pub use sim::{InitSpec, Obs, SampleBlock, SampleSpec, Simulation};

@@ -161,8 +161,38 @@ impl Advection {
     }
 }
 
+/// Time integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Explicit (forward) Euler, the reference scheme.
+    Euler,
+    /// First-order stabilised semi-implicit Euler (Cahn–Hilliard): the linear biharmonic and a
+    /// stabilisation S lap (phi^{n+1} - phi^n), S = 2 alpha + 8 eps, implicit; the nonlinear part
+    /// and the advection explicit. Solved exactly per box by a real DFT in x and a DCT-II in y.
+    Imex,
+}
+
+impl Integrator {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "euler" => Ok(Self::Euler),
+            "imex" => Ok(Self::Imex),
+            _ => Err(Error::config(
+                "integrator",
+                format!("got {s:?}, allowed: \"euler\", \"imex\""),
+            )),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Euler => "euler",
+            Self::Imex => "imex",
+        }
+    }
+}
+
 /// Everything the engine needs, already resolved (no optional values).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct Params {
     /// Channel width (rows, y), walls at y = 0 and y = L.
     pub l: usize,
@@ -182,6 +212,36 @@ pub struct Params {
     pub subdomain_bc: SubdomainBc,
     pub laplacian: Stencil,
     pub advection: Advection,
+    pub integrator: Integrator,
+}
+
+/// Same text as `#[derive(Debug)]`, except that the integrator is listed only when it is not
+/// the default: the checkpoint fingerprint (`format!("{:?}", params)`) of an explicit-Euler run
+/// stays what it was before the integrator existed, so its state bytes are unchanged.
+impl std::fmt::Debug for Params {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Params");
+        d.field("l", &self.l)
+            .field("lx", &self.lx)
+            .field("r", &self.r)
+            .field("xi", &self.xi)
+            .field("eps", &self.eps)
+            .field("m", &self.m)
+            .field("d", &self.d)
+            .field("pe", &self.pe)
+            .field("dt", &self.dt)
+            .field("l_sub", &self.l_sub)
+            .field("dynamics", &self.dynamics)
+            .field("area_constraint", &self.area_constraint)
+            .field("mu_area", &self.mu_area)
+            .field("subdomain_bc", &self.subdomain_bc)
+            .field("laplacian", &self.laplacian)
+            .field("advection", &self.advection);
+        if self.integrator != Integrator::Euler {
+            d.field("integrator", &self.integrator);
+        }
+        d.finish()
+    }
 }
 
 /// dt of the paper's Table S1, where d is tabulated.
@@ -366,8 +426,11 @@ impl Params {
                 ));
             }
         }
+        if self.integrator == Integrator::Imex {
+            self.validate_imex()?;
+        }
         let bound = self.dt_bound();
-        if self.dt > bound {
+        if self.integrator == Integrator::Euler && self.dt > bound {
             return Err(Error::config(
                 "dt",
                 format!(
@@ -391,6 +454,53 @@ impl Params {
                     "vmax dt = {courant:.3} exceeds the advective limit 0.1; Pe must be <= {:.4e} at dt = {}",
                     0.1 / (self.v_unit() * self.dt),
                     self.dt
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Stabilisation constant of the semi-implicit scheme: S = 2 alpha + 8 eps, a bound of the
+    /// derivative of the explicit (nonlinear) part of mu over phi in [0, phi0], h <= 2 phi0^2.
+    pub fn imex_s(&self) -> f64 {
+        2.0 * self.alpha() + 8.0 * self.eps
+    }
+
+    /// What `integrator = "imex"` needs: the box operator must be diagonalised by a real DFT in
+    /// x and a DCT-II in y (x edges wrapped, y edges mirrored) with the 5-point stencil.
+    fn validate_imex(&self) -> Result<()> {
+        if self.dynamics != Dynamics::CahnHilliard {
+            return Err(Error::config(
+                "integrator",
+                format!(
+                    "\"imex\" is implemented for dynamics = \"cahn-hilliard\" only, got dynamics = {:?}; \
+                     use integrator = \"euler\"",
+                    self.dynamics.name()
+                ),
+            ));
+        }
+        if self.laplacian != Stencil::Five {
+            return Err(Error::config(
+                "laplacian",
+                format!(
+                    "integrator = \"imex\" needs laplacian = \"5pt\" (its transforms diagonalise the \
+                     5-point stencil), got {:?}",
+                    self.laplacian.name()
+                ),
+            ));
+        }
+        let (w, h) = self.box_dims();
+        let x_wrap = self.subdomain_bc == SubdomainBc::Periodic || w == self.lx;
+        let y_mirror = self.subdomain_bc != SubdomainBc::Dirichlet || h == self.l;
+        if !(x_wrap && y_mirror) {
+            return Err(Error::config(
+                "subdomain_bc",
+                format!(
+                    "integrator = \"imex\" needs subdomain_bc = \"periodic\" (or boxes spanning Lx, \
+                     and L for \"dirichlet\"), got {:?} with boxes {w} x {h} in {} x {}",
+                    self.subdomain_bc.name(),
+                    self.lx,
+                    self.l
                 ),
             ));
         }

@@ -317,20 +317,20 @@ impl Simulation {
         }
         self.build_h();
         let geo = self.geom;
-        let k = self.coeffs;
+        let k = &self.coeffs;
         let h = &self.h;
         let vrow = if flow { &self.vrow } else { &self.zero_vrow };
         if moments {
             Some(
                 self.boxes
                     .par_iter_mut()
-                    .map(|b| kernel::advance_with_moments(b, &geo, &k, vrow, h))
+                    .map(|b| kernel::advance_with_moments(b, &geo, k, vrow, h))
                     .collect(),
             )
         } else {
             self.boxes.par_iter_mut().for_each(|b| {
                 if !b.frozen {
-                    kernel::advance(b, &geo, &k, vrow, h);
+                    kernel::advance(b, &geo, k, vrow, h);
                 }
             });
             None

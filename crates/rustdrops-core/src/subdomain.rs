@@ -193,6 +193,8 @@ pub struct Subdomain {
     /// No other box intersects this one (so h = phi^2 on it and the overlap term vanishes);
     /// refreshed by the simulation before every step.
     pub(crate) alone: bool,
+    /// Dense scratch of the semi-implicit step (empty until first used).
+    pub(crate) scratch: Vec<f64>,
 }
 
 impl Subdomain {
@@ -206,6 +208,7 @@ impl Subdomain {
             mu: vec![0.0; n],
             next: vec![0.0; n],
             alone: false,
+            scratch: Vec::new(),
         }
     }
 

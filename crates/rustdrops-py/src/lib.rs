@@ -17,7 +17,8 @@ use pyo3_arrow::PyRecordBatch;
 
 use rustdrops_core as core;
 use rustdrops_core::{
-    Advection, AreaConstraint, Dynamics, Error, InitSpec, Params, SampleSpec, Stencil, SubdomainBc,
+    Advection, AreaConstraint, Dynamics, Error, InitSpec, Integrator, Params, SampleSpec, Stencil,
+    SubdomainBc,
 };
 
 fn raise(py: Python<'_>, e: Error) -> PyErr {
@@ -71,6 +72,16 @@ fn params_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Params> {
         subdomain_bc: e(py, SubdomainBc::parse(&get::<String>(d, "subdomain_bc")?))?,
         laplacian: e(py, Stencil::parse(&get::<String>(d, "laplacian")?))?,
         advection: e(py, Advection::parse(&get::<String>(d, "advection")?))?,
+        // optional (default "euler"), so that dicts written before the key existed still work
+        integrator: match d.get_item("integrator")? {
+            Some(v) => e(
+                py,
+                Integrator::parse(&v.extract::<String>().map_err(|_| {
+                    PyRuntimeError::new_err("internal: key integrator has the wrong type")
+                })?),
+            )?,
+            None => Integrator::Euler,
+        },
     })
 }
 

@@ -1,0 +1,233 @@
+//! The exact linear solve of the stabilised semi-implicit (IMEX) Cahn–Hilliard step on one box.
+//!
+//! With x edges wrapped (period w) and y edges mirrored about the cell faces, the 5-point
+//! Laplacian of a w x h box is diagonalised by an orthonormal real DFT basis in x and the
+//! orthonormal DCT-II basis in y:
+//!
+//!   -lap e_{k,m} = lam_{k,m} e_{k,m},  lam = (2 - 2 cos(2 pi f_m / w)) + (2 - 2 cos(pi k / h)),
+//!
+//! f_m the frequency of x basis vector m. The step
+//!
+//!   (1 + dt M (S lam + kappa lam^2)) phi^{n+1} = R,
+//!   R = phi^n + dt (M lap (mu_nl(phi^n) - S phi^n) - v_x d_x phi^n)
+//!
+//! is solved by transforming R, dividing by the divisor and transforming back: four dense
+//! matrix products per box (precomputed tables, row-axpy loops that vectorise). The (0, 0) mode
+//! has divisor 1, so the box mass is that of R (exact up to round-off).
+
+// dense row-major kernels index equal-length slices by one counter on purpose (vectorised form)
+#![allow(clippy::needless_range_loop)]
+
+use std::f64::consts::PI;
+
+/// Transform tables and inverse divisors for one box size and one (dt, M, S, kappa).
+#[derive(Debug, Clone)]
+pub struct Spectral {
+    pub w: usize,
+    pub h: usize,
+    /// qx[c * w + m]: x basis vector m at column c (orthonormal real DFT)
+    qx: Vec<f64>,
+    /// transpose of qx: qxt[m * w + c]
+    qxt: Vec<f64>,
+    /// qy[r * h + k]: y basis vector k at row r (orthonormal DCT-II)
+    qy: Vec<f64>,
+    /// transpose of qy
+    qyt: Vec<f64>,
+    /// inv[k * w + m] = 1 / (1 + dt M (S lam + kappa lam^2))
+    inv: Vec<f64>,
+}
+
+/// Orthonormal real DFT basis of length n (columns: constant, (cos, sin) pairs, Nyquist cosine
+/// for even n) and the eigenvalue 2 - 2 cos(2 pi f / n) of -d_xx of each column.
+pub fn dft_basis(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut q = vec![0.0; n * n];
+    let mut lam = vec![0.0; n];
+    let nf = n as f64;
+    let mut col = 0;
+    for c in 0..n {
+        q[c * n] = 1.0 / nf.sqrt();
+    }
+    col += 1;
+    let mut f = 1;
+    while 2 * f < n {
+        let a = (2.0 / nf).sqrt();
+        for c in 0..n {
+            let th = 2.0 * PI * (f * c % n) as f64 / nf;
+            q[c * n + col] = a * th.cos();
+            q[c * n + col + 1] = a * th.sin();
+        }
+        let l = 2.0 - 2.0 * (2.0 * PI * f as f64 / nf).cos();
+        lam[col] = l;
+        lam[col + 1] = l;
+        col += 2;
+        f += 1;
+    }
+    if n % 2 == 0 && n > 1 {
+        for c in 0..n {
+            q[c * n + col] = if c % 2 == 0 { 1.0 } else { -1.0 } / nf.sqrt();
+        }
+        lam[col] = 4.0;
+        col += 1;
+    }
+    debug_assert_eq!(col, n);
+    (q, lam)
+}
+
+/// Orthonormal DCT-II basis of length n (cell-centred, mirrored ends) and the eigenvalues
+/// 2 - 2 cos(pi k / n) of -d_yy.
+pub fn dct2_basis(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let nf = n as f64;
+    let mut q = vec![0.0; n * n];
+    let lam = (0..n)
+        .map(|k| 2.0 - 2.0 * (PI * k as f64 / nf).cos())
+        .collect();
+    for r in 0..n {
+        for k in 0..n {
+            let a = if k == 0 {
+                (1.0 / nf).sqrt()
+            } else {
+                (2.0 / nf).sqrt()
+            };
+            q[r * n + k] = a * (PI * k as f64 * (r as f64 + 0.5) / nf).cos();
+        }
+    }
+    (q, lam)
+}
+
+fn transpose(q: &[f64], n: usize) -> Vec<f64> {
+    let mut t = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            t[j * n + i] = q[i * n + j];
+        }
+    }
+    t
+}
+
+impl Spectral {
+    /// Tables for w x h boxes and the divisor 1 + dt M (S lam + kappa lam^2).
+    pub fn new(w: usize, h: usize, dt: f64, m: f64, s: f64, kappa: f64) -> Self {
+        let (qx, lx) = dft_basis(w);
+        let (qy, ly) = dct2_basis(h);
+        let mut inv = vec![0.0; w * h];
+        for k in 0..h {
+            for j in 0..w {
+                let lam = lx[j] + ly[k];
+                inv[k * w + j] = 1.0 / (1.0 + dt * m * (s * lam + kappa * lam * lam));
+            }
+        }
+        // the mean mode exactly (lam may carry round-off from the cosines)
+        inv[0] = 1.0;
+        Spectral {
+            w,
+            h,
+            qxt: transpose(&qx, w),
+            qx,
+            qyt: transpose(&qy, h),
+            qy,
+            inv,
+        }
+    }
+
+    /// Solve: on entry `a` (h x w, row-major, rows = y) holds R; on exit row r of phi^{n+1} is
+    /// in `out[o0 + r * stride..][..w]`. `a` and `b` (same size) are overwritten.
+    #[inline(always)]
+    pub fn solve(&self, a: &mut [f64], b: &mut [f64], out: &mut [f64], o0: usize, stride: usize) {
+        let (w, h) = (self.w, self.h);
+        // b = a qx   (x transform of every row)
+        matmul(&a[..h * w], &self.qx, &mut b[..h * w], h, w, w);
+        // a = qy^T b (y transform), scaled by the inverse divisor
+        matmul(&self.qyt, &b[..h * w], &mut a[..h * w], h, h, w);
+        for (x, &d) in a[..h * w].iter_mut().zip(&self.inv) {
+            *x *= d;
+        }
+        // b = qy a   (back in y)
+        matmul(&self.qy, &a[..h * w], &mut b[..h * w], h, h, w);
+        // out = b qx^T (back in x), row by row into the caller's storage
+        for r in 0..h {
+            let out = &mut out[o0 + r * stride..][..w];
+            out.fill(0.0);
+            let brow = &b[r * w..][..w];
+            for j in 0..w {
+                let c = brow[j];
+                let q = &self.qxt[j * w..][..w];
+                for i in 0..w {
+                    out[i] += c * q[i];
+                }
+            }
+        }
+    }
+}
+
+/// c (n x p) = a (n x q) b (q x p), all row-major; row-axpy order (inner loop contiguous).
+#[inline(always)]
+fn matmul(a: &[f64], b: &[f64], c: &mut [f64], n: usize, q: usize, p: usize) {
+    for i in 0..n {
+        let crow = &mut c[i * p..][..p];
+        crow.fill(0.0);
+        let arow = &a[i * q..][..q];
+        for k in 0..q {
+            let x = arow[k];
+            let brow = &b[k * p..][..p];
+            for j in 0..p {
+                crow[j] += x * brow[j];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn orthonormal(q: &[f64], n: usize) {
+        for i in 0..n {
+            for j in 0..n {
+                let d: f64 = (0..n).map(|r| q[r * n + i] * q[r * n + j]).sum();
+                let e = if i == j { 1.0 } else { 0.0 };
+                assert!((d - e).abs() < 1e-13, "{i} {j} {d}");
+            }
+        }
+    }
+
+    /// Each basis vector is an eigenvector of the 1-D stencil with the stated ghosts.
+    #[test]
+    fn bases_diagonalise_the_stencils() {
+        for n in [5usize, 8, 32, 33] {
+            let (q, lam) = dft_basis(n);
+            orthonormal(&q, n);
+            for m in 0..n {
+                for c in 0..n {
+                    let v = |c: usize| q[c * n + m];
+                    let l = v((c + n - 1) % n) + v((c + 1) % n) - 2.0 * v(c);
+                    assert!((l + lam[m] * v(c)).abs() < 1e-13);
+                }
+            }
+            let (q, lam) = dct2_basis(n);
+            orthonormal(&q, n);
+            for k in 0..n {
+                for r in 0..n {
+                    let v = |r: usize| q[r * n + k];
+                    let lo = if r == 0 { v(0) } else { v(r - 1) };
+                    let hi = if r == n - 1 { v(n - 1) } else { v(r + 1) };
+                    assert!((lo + hi - 2.0 * v(r) + lam[k] * v(r)).abs() < 1e-13);
+                }
+            }
+        }
+    }
+
+    /// With dt = 0 the solve is the identity.
+    #[test]
+    fn solve_with_unit_divisor_is_identity() {
+        let (w, h) = (12, 7);
+        let sp = Spectral::new(w, h, 0.0, 0.1, 1.0, 1.0);
+        let x: Vec<f64> = (0..w * h).map(|i| ((i * 37) % 11) as f64 - 3.0).collect();
+        let mut a = x.clone();
+        let mut b = vec![0.0; w * h];
+        let mut out = vec![0.0; w * h];
+        sp.solve(&mut a, &mut b, &mut out, 0, w);
+        for (o, e) in out.iter().zip(&x) {
+            assert!((o - e).abs() < 1e-12);
+        }
+    }
+}
