@@ -143,18 +143,10 @@ impl Spectral {
         }
         // b = qy a   (back in y)
         matmul(&self.qy, &a[..h * w], &mut b[..h * w], h, h, w);
-        // out = b qx^T (back in x), row by row into the caller's storage
+        // a = b qx^T (back in x), then row by row into the caller's storage
+        matmul(&b[..h * w], &self.qxt, &mut a[..h * w], h, w, w);
         for r in 0..h {
-            let out = &mut out[o0 + r * stride..][..w];
-            out.fill(0.0);
-            let brow = &b[r * w..][..w];
-            for j in 0..w {
-                let c = brow[j];
-                let q = &self.qxt[j * w..][..w];
-                for i in 0..w {
-                    out[i] += c * q[i];
-                }
-            }
+            out[o0 + r * stride..][..w].copy_from_slice(&a[r * w..][..w]);
         }
     }
 }
@@ -162,6 +154,12 @@ impl Spectral {
 /// c (n x p) = a (n x q) b (q x p), all row-major; row-axpy order (inner loop contiguous).
 #[inline(always)]
 fn matmul(a: &[f64], b: &[f64], c: &mut [f64], n: usize, q: usize, p: usize) {
+    if p == 32 {
+        return matmul_p::<32>(a, b, c, n, q);
+    }
+    if p == 16 {
+        return matmul_p::<16>(a, b, c, n, q);
+    }
     for i in 0..n {
         let crow = &mut c[i * p..][..p];
         crow.fill(0.0);
@@ -173,6 +171,24 @@ fn matmul(a: &[f64], b: &[f64], c: &mut [f64], n: usize, q: usize, p: usize) {
                 crow[j] += x * brow[j];
             }
         }
+    }
+}
+
+/// `matmul` for a compile-time row length P: one row of c lives in registers (P / 4 vectors)
+/// while the q rows of b stream past, instead of a load and a store of c per multiply-add.
+#[inline(always)]
+fn matmul_p<const P: usize>(a: &[f64], b: &[f64], c: &mut [f64], n: usize, q: usize) {
+    for i in 0..n {
+        let arow = &a[i * q..][..q];
+        let mut acc = [0.0f64; P];
+        for k in 0..q {
+            let x = arow[k];
+            let brow: &[f64; P] = b[k * P..][..P].try_into().unwrap();
+            for j in 0..P {
+                acc[j] += x * brow[j];
+            }
+        }
+        c[i * P..][..P].copy_from_slice(&acc);
     }
 }
 
