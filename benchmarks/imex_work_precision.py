@@ -157,6 +157,17 @@ def main() -> None:
                 g[integ] = c
             g["target"] = target
             g["paper_wall_s"] = paper["wall_s"]
+            # imex rarely reaches the target: extrapolate its measured first-order line
+            # (err = C dt^p fitted on its two smallest dt) to the dt that would, at its
+            # measured cost per step
+            im = sorted((r for r in ok if r["integrator"] == "imex"), key=lambda r: r["dt"])
+            (a, b) = im[0], im[1]
+            p = math.log(b[key] / a[key]) / math.log(b["dt"] / a["dt"])
+            dt_eq = a["dt"] * (target / a[key]) ** (1 / p)
+            g["imex_order"] = p
+            g["imex_dt_at_target"] = dt_eq
+            g["imex_wall_at_target_extrapolated"] = a["s_per_step"] * a["steps"] * a["dt"] / dt_eq
+            g["gain_extrapolated"] = paper["wall_s"] / g["imex_wall_at_target_extrapolated"]
             g["gain_imex_over_paper_euler"] = (paper["wall_s"] / g["imex"]
                                                if g["imex"] else None)
             g["gain_imex_over_best_euler"] = (g["euler"] / g["imex"]
