@@ -41,14 +41,17 @@ def scenes() -> dict[str, dict[str, Any]]:
     return {
         "iso05": dict(cfg=dict(iso, d=0.5), relax=1000.0, window=2048, every=64, paper_dt=0.5,
                       euler=[1.0, 0.5, 0.25, 0.125],
-                      imex=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0]),
+                      imex=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0],
+                      imex2=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0]),
         "iso005": dict(cfg=dict(iso, d=0.05), relax=1000.0, window=2048, every=64,
                        paper_dt=0.125, euler=[0.125, 0.0625, 1 / 32],
-                       imex=[0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0]),
+                       imex=[0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0],
+                       imex2=[0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0]),
         "dense": dict(cfg=dict(L=128, packing_fraction=0.67, d=0.5, Pe=2.0, t_relax=0.0, seed=0),
                       relax=1000.0, window=512, every=64, paper_dt=0.5,
                       euler=[1.0, 0.5, 0.25, 0.125],
-                      imex=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]),
+                      imex=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0],
+                      imex2=[0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]),
     }
 
 
@@ -124,7 +127,7 @@ def main() -> None:
         assert ref is not None
         bound = float(s0.derived()["dt_bound"])
         rows: list[dict[str, Any]] = []
-        for integ in ("euler", "imex"):
+        for integ in ("euler", "imex", "imex2"):
             for dt in sc[integ]:
                 assert float(sc["every"] / dt).is_integer(), (name, dt)
                 r = run_one(base, state, integ, dt, sc["window"], sc["every"], args.repeat)
@@ -151,27 +154,24 @@ def main() -> None:
                                  "ref_wall_s": ref["wall"]}
         for key in ("traj_err", "vpar_err", "area_err"):
             target = paper[key]
-            g = {}
-            for integ in ("euler", "imex"):
-                c = cost_at([r for r in ok if r["integrator"] == integ], key, target)
+            g: dict[str, Any] = {"target": target, "paper_wall_s": paper["wall_s"]}
+            for integ in ("euler", "imex", "imex2"):
+                mine = [r for r in ok if r["integrator"] == integ]
+                c = cost_at(mine, key, target)
                 g[integ] = c
-            g["target"] = target
-            g["paper_wall_s"] = paper["wall_s"]
-            # imex rarely reaches the target: extrapolate its measured first-order line
-            # (err = C dt^p fitted on its two smallest dt) to the dt that would, at its
-            # measured cost per step
-            im = sorted((r for r in ok if r["integrator"] == "imex"), key=lambda r: r["dt"])
-            (a, b) = im[0], im[1]
-            p = math.log(b[key] / a[key]) / math.log(b["dt"] / a["dt"])
-            dt_eq = a["dt"] * (target / a[key]) ** (1 / p)
-            g["imex_order"] = p
-            g["imex_dt_at_target"] = dt_eq
-            g["imex_wall_at_target_extrapolated"] = a["s_per_step"] * a["steps"] * a["dt"] / dt_eq
-            g["gain_extrapolated"] = paper["wall_s"] / g["imex_wall_at_target_extrapolated"]
-            g["gain_imex_over_paper_euler"] = (paper["wall_s"] / g["imex"]
-                                               if g["imex"] else None)
-            g["gain_imex_over_best_euler"] = (g["euler"] / g["imex"]
-                                              if g["imex"] and g["euler"] else None)
+                if integ == "euler":
+                    continue
+                g[f"gain_{integ}_over_paper_euler"] = paper["wall_s"] / c if c else None
+                # where no run reaches the target: extrapolate the measured order
+                # (err = C dt^p fitted on the two smallest dt) at the measured cost per step
+                a, b = sorted(mine, key=lambda r: r["dt"])[:2]
+                p = math.log(b[key] / a[key]) / math.log(b["dt"] / a["dt"])
+                dt_eq = a["dt"] * (target / a[key]) ** (1 / p)
+                wall_eq = a["s_per_step"] * a["steps"] * a["dt"] / dt_eq
+                g[f"{integ}_order"] = p
+                g[f"{integ}_dt_at_target"] = dt_eq
+                g[f"{integ}_wall_at_target_extrapolated"] = wall_eq
+                g[f"{integ}_gain_extrapolated"] = paper["wall_s"] / wall_eq
             gains[key] = g
         summary[name] = gains
         print(name, json.dumps(gains, indent=1), flush=True)

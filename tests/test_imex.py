@@ -155,3 +155,43 @@ def test_accepted_edge_cases() -> None:
     cfg(integrator="imex", subdomain_bc="noflux", L=64, Lx=32, L_sub=32,
         centers=[(16.0, 32.0)])
     cfg(integrator="imex", advection="central4", dt=2.0)
+
+
+# ---------------------------------------------------------------- imex2 (second order)
+def test_imex2_second_order_self_convergence() -> None:
+    """imex2 on a lone sheared droplet: |phi_dt - phi_dt/2| falls at order 2 (measured 1.88,
+    1.93 for dt = 1 -> 1/8); imex at first order on the same runs."""
+    base = dict(L=64, d=0.5, Pe=200.0, centers=[(32.0, 24.0)])
+    s0 = Simulation(cfg(**base, dt=0.125))
+    s0.relax(40)
+    state = s0.state_bytes()
+    dts = [1.0, 0.5, 0.25, 0.125]
+    for integ, lo, hi in (("imex2", 1.8, 2.2), ("imex", 0.8, 1.2)):
+        out = []
+        for dt in dts:
+            s = Simulation(cfg(**base, dt=dt, integrator=integ))
+            s.load_fields(state)
+            s.advance(64)
+            out.append(fields(s))
+        e = [float(np.abs(out[i] - out[i + 1]).max()) for i in range(len(dts) - 1)]
+        orders = [math.log2(e[i] / e[i + 1]) for i in range(len(e) - 1)]
+        assert all(lo <= p <= hi for p in orders), (integ, e, orders)
+
+
+def test_imex2_mass_and_stability() -> None:
+    c = cfg(L=64, d=0.05, dt=2.0, Pe=40.0, centers=[(32.0, 24.0)], integrator="imex2")
+    sim = Simulation(c)
+    m0 = masses(sim)
+    sim.relax(1000)
+    sim.advance(1000)
+    f = fields(sim)[0]
+    assert np.abs(masses(sim) / m0 - 1).max() < 1e-12
+    assert np.isfinite(f).all() and -0.1 < f.min() and f.max() < 2.1
+    c = cfg(L=64, packing_fraction=0.6, d=0.5, dt=8.0, Pe=20.0, seed=3, integrator="imex2")
+    sim = Simulation(c)
+    m0 = masses(sim)
+    sim.step(300)
+    assert np.abs(masses(sim) / m0 - 1).max() < 1e-12
+    with pytest.raises(ConfigError) as ei:
+        cfg(integrator="imex2", dynamics="allen-cahn")
+    assert ei.value.key == "integrator" and "imex2" in str(ei.value)

@@ -32,6 +32,7 @@ pub struct Coeffs {
     pub advection: Advection,
     /// Stabilisation constant S of the semi-implicit step.
     pub s_stab: f64,
+    pub integrator: Integrator,
     /// Transform tables of the semi-implicit step (`None`: explicit Euler).
     pub spectral: Option<Arc<Spectral>>,
 }
@@ -51,14 +52,21 @@ impl Coeffs {
             stencil: p.laplacian,
             advection: p.advection,
             s_stab: p.imex_s(),
+            integrator: p.integrator,
             spectral: match p.integrator {
                 Integrator::Euler => None,
-                Integrator::Imex => {
+                Integrator::Imex | Integrator::Imex2 => {
                     let (w, h) = p.box_dims();
+                    // imex2 solves with (1 - dt/2 L) in both stages
+                    let tau = if p.integrator == Integrator::Imex2 {
+                        0.5 * p.dt
+                    } else {
+                        p.dt
+                    };
                     Some(Arc::new(Spectral::new(
                         w,
                         h,
-                        p.dt,
+                        tau,
                         p.m,
                         p.imex_s(),
                         p.kappa(),
@@ -475,9 +483,15 @@ unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], 
 #[inline(always)]
 fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
     if let Some(sp) = &k.spectral {
-        match k.advection {
-            Advection::Central2 => advance_imex::<false>(b, geo, k, sp, vrow, hglob),
-            Advection::Central4 => advance_imex::<true>(b, geo, k, sp, vrow, hglob),
+        match (k.advection, k.integrator) {
+            (Advection::Central2, Integrator::Imex2) => {
+                advance_imex::<false, true>(b, geo, k, sp, vrow, hglob)
+            }
+            (Advection::Central4, Integrator::Imex2) => {
+                advance_imex::<true, true>(b, geo, k, sp, vrow, hglob)
+            }
+            (Advection::Central2, _) => advance_imex::<false, false>(b, geo, k, sp, vrow, hglob),
+            (Advection::Central4, _) => advance_imex::<true, false>(b, geo, k, sp, vrow, hglob),
         }
         return;
     }
@@ -518,11 +532,105 @@ fn g_seg<const OVL: bool>(out: &mut [f64], c: &[f64], hl: &[f64], k: &Coeffs) {
     }
 }
 
+/// G = mu_nl(p) - S p at a stage value p with the other droplets' sum_j phi_j^2 frozen at the
+/// step start: h - p0^2, p0 the own field at the step start (p = p0 in the first stage).
+#[inline(always)]
+fn g_seg_stage(out: &mut [f64], c: &[f64], c0: &[f64], hl: &[f64], k: &Coeffs) {
+    let (a, e2, st) = (k.alpha, 2.0 * k.eps, k.s_stab);
+    let (h1, h2) = (1.5 * PHI0, 0.5 * PHI0 * PHI0);
+    let n = out.len();
+    let (c, c0, hl) = (&c[..n], &c0[..n], &hl[..n]);
+    for i in 0..n {
+        let (p, q) = (c[i], c0[i]);
+        out[i] = a * p * (p * p - h1 * p + h2) + e2 * p * (hl[i] - q * q) - st * p;
+    }
+}
+
+/// G of a stage value `src` (padded, ghosts not needed) into `g`'s interior; `p0` is the field
+/// at the step start (read only for overlapping boxes in the second stage).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stage_g<const FIRST: bool>(
+    g: &mut [f64],
+    src: &[f64],
+    p0: &[f64],
+    b_oy: i64,
+    x0: usize,
+    alone: bool,
+    geo: &Geom,
+    k: &Coeffs,
+    hglob: &[f64],
+) {
+    let s = geo.stride();
+    let (w, h, lx) = (geo.w, geo.h, geo.lx);
+    let n1 = w.min(lx - x0);
+    for r in 0..h {
+        let o = (r + PAD) * s + PAD;
+        let c = &src[o..][..w];
+        let out = &mut g[o..][..w];
+        if alone {
+            g_seg::<false>(out, c, &[], k);
+        } else {
+            let hrow = &hglob[(b_oy as usize + r) * lx..][..lx];
+            if FIRST {
+                g_seg::<true>(&mut out[..n1], c, &hrow[x0..], k);
+                if n1 < w {
+                    g_seg::<true>(&mut out[n1..], &c[n1..], hrow, k);
+                }
+            } else {
+                let c0 = &p0[o..][..w];
+                g_seg_stage(&mut out[..n1], c, c0, &hrow[x0..], k);
+                if n1 < w {
+                    g_seg_stage(&mut out[n1..], &c[n1..], &c0[n1..], hrow, k);
+                }
+            }
+        }
+    }
+}
+
+/// out = base_scale * p0 + tau (M lap g - v_x d_x src) on the interior (dense h x w rows);
+/// `src`, `g` with ghosts filled.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stage_rhs<const C4: bool>(
+    out: &mut [f64],
+    p0: &[f64],
+    src: &[f64],
+    g: &[f64],
+    base_scale: f64,
+    tau: f64,
+    b_oy: i64,
+    geo: &Geom,
+    k: &Coeffs,
+    vrow: &[f64],
+) {
+    let s = geo.stride();
+    let (w, h) = (geo.w, geo.h);
+    let tm = tau * k.m;
+    for r in 0..h {
+        let vy = vrow[b_oy as usize + r];
+        let o = (r + PAD) * s + PAD;
+        let c0 = &p0[o..][..w];
+        let p = Rows::new(src, s, w, r);
+        let q = Rows::new(g, s, w, r);
+        let out = &mut out[r * w..][..w];
+        for i in 0..w {
+            out[i] = base_scale * c0[i] - tau * vy * p.ddx::<C4>(i) + tm * q.lap::<false>(i);
+        }
+    }
+}
+
 /// One stabilised semi-implicit Cahn–Hilliard step of one box (see [`crate::imex`]): explicit
 /// nonlinear part and advection, implicit kappa lap^2 + S lap, solved exactly by the box's
 /// transforms. Needs wrapped x edges and mirrored y edges (checked by `Params::validate`).
+///
+/// `SECOND = false`: first-order IMEX Euler, (1 - dt L) phi' = phi + dt N(phi).
+/// `SECOND = true` ("imex2"): midpoint predictor phi* = (1 - dt/2 L)^-1 (phi + dt/2 N(phi)),
+/// Crank–Nicolson corrector (1 - dt/2 L) phi' = phi + dt N(phi*) + dt/2 L phi, computed as
+/// phi' = (1 - dt/2 L)^-1 (2 phi + dt N(phi*)) - phi (one table, `sp` built for dt/2). The other
+/// droplets' fields stay frozen at the step start (second order for lone droplets only).
 #[inline(always)]
-fn advance_imex<const C4: bool>(
+fn advance_imex<const C4: bool, const SECOND: bool>(
     b: &mut Subdomain,
     geo: &Geom,
     k: &Coeffs,
@@ -532,44 +640,33 @@ fn advance_imex<const C4: bool>(
 ) {
     let xe = geo.x_edge();
     let ye = geo.y_edges(b.oy);
-    fill_ghosts(&mut b.phi, geo, xe, ye);
     let s = geo.stride();
     let (w, h) = (geo.w, geo.h);
-    let lx = geo.lx;
     let x0 = b.gx0(geo);
-    let n1 = w.min(lx - x0);
-    {
-        let (phi, g) = (&b.phi, &mut b.mu);
-        for r in 0..h {
-            let o = (r + PAD) * s + PAD;
-            let c = &phi[o..][..w];
-            let out = &mut g[o..][..w];
-            if b.alone {
-                g_seg::<false>(out, c, &[], k);
-            } else {
-                let hrow = &hglob[(b.oy as usize + r) * lx..][..lx];
-                g_seg::<true>(&mut out[..n1], c, &hrow[x0..], k);
-                if n1 < w {
-                    g_seg::<true>(&mut out[n1..], &c[n1..], hrow, k);
-                }
-            }
-        }
-    }
+    let (oy, alone) = (b.oy, b.alone);
+    fill_ghosts(&mut b.phi, geo, xe, ye);
+    stage_g::<true>(&mut b.mu, &b.phi, &[], oy, x0, alone, geo, k, hglob);
     fill_ghosts(&mut b.mu, geo, xe, ye);
     if b.scratch.len() != 2 * w * h {
         b.scratch = vec![0.0; 2 * w * h];
     }
     let (ra, rb) = b.scratch.split_at_mut(w * h);
-    let (dt, dtm) = (k.dt, k.dt * k.m);
-    for r in 0..h {
-        let vy = vrow[b.oy as usize + r];
-        let p = Rows::new(&b.phi, s, w, r);
-        let q = Rows::new(&b.mu, s, w, r);
-        let out = &mut ra[r * w..][..w];
-        for i in 0..w {
-            out[i] = p.c[i] - dt * vy * p.ddx::<C4>(i) + dtm * q.lap::<false>(i);
+    let tau1 = if SECOND { 0.5 * k.dt } else { k.dt };
+    stage_rhs::<C4>(ra, &b.phi, &b.phi, &b.mu, 1.0, tau1, oy, geo, k, vrow);
+    sp.solve(ra, rb, &mut b.next, PAD * s + PAD, s);
+    if SECOND {
+        fill_ghosts(&mut b.next, geo, xe, ye);
+        stage_g::<false>(&mut b.mu, &b.next, &b.phi, oy, x0, alone, geo, k, hglob);
+        fill_ghosts(&mut b.mu, geo, xe, ye);
+        stage_rhs::<C4>(ra, &b.phi, &b.next, &b.mu, 2.0, k.dt, oy, geo, k, vrow);
+        sp.solve(ra, rb, &mut b.next, PAD * s + PAD, s);
+        for r in 0..h {
+            let o = (r + PAD) * s + PAD;
+            let (out, p0) = (&mut b.next[o..][..w], &b.phi[o..][..w]);
+            for i in 0..w {
+                out[i] -= p0[i];
+            }
         }
     }
-    sp.solve(ra, rb, &mut b.next, PAD * s + PAD, s);
     std::mem::swap(&mut b.phi, &mut b.next);
 }

@@ -170,6 +170,9 @@ pub enum Integrator {
     /// stabilisation S lap (phi^{n+1} - phi^n), S = 2 alpha + 8 eps, implicit; the nonlinear part
     /// and the advection explicit. Solved exactly per box by a real DFT in x and a DCT-II in y.
     Imex,
+    /// Second-order variant of `Imex` for lone droplets: midpoint predictor, Crank–Nicolson
+    /// corrector on the implicit part; other droplets frozen at the step start.
+    Imex2,
 }
 
 impl Integrator {
@@ -177,9 +180,10 @@ impl Integrator {
         match s {
             "euler" => Ok(Self::Euler),
             "imex" => Ok(Self::Imex),
+            "imex2" => Ok(Self::Imex2),
             _ => Err(Error::config(
                 "integrator",
-                format!("got {s:?}, allowed: \"euler\", \"imex\""),
+                format!("got {s:?}, allowed: \"euler\", \"imex\", \"imex2\""),
             )),
         }
     }
@@ -187,6 +191,7 @@ impl Integrator {
         match self {
             Self::Euler => "euler",
             Self::Imex => "imex",
+            Self::Imex2 => "imex2",
         }
     }
 }
@@ -426,7 +431,7 @@ impl Params {
                 ));
             }
         }
-        if self.integrator == Integrator::Imex {
+        if self.integrator != Integrator::Euler {
             self.validate_imex()?;
         }
         let bound = self.dt_bound();
@@ -469,11 +474,12 @@ impl Params {
     /// What `integrator = "imex"` needs: the box operator must be diagonalised by a real DFT in
     /// x and a DCT-II in y (x edges wrapped, y edges mirrored) with the 5-point stencil.
     fn validate_imex(&self) -> Result<()> {
+        let it = self.integrator.name();
         if self.dynamics != Dynamics::CahnHilliard {
             return Err(Error::config(
                 "integrator",
                 format!(
-                    "\"imex\" is implemented for dynamics = \"cahn-hilliard\" only, got dynamics = {:?}; \
+                    "{it:?} is implemented for dynamics = \"cahn-hilliard\" only, got dynamics = {:?}; \
                      use integrator = \"euler\"",
                     self.dynamics.name()
                 ),
@@ -483,7 +489,7 @@ impl Params {
             return Err(Error::config(
                 "laplacian",
                 format!(
-                    "integrator = \"imex\" needs laplacian = \"5pt\" (its transforms diagonalise the \
+                    "integrator = {it:?} needs laplacian = \"5pt\" (its transforms diagonalise the \
                      5-point stencil), got {:?}",
                     self.laplacian.name()
                 ),
@@ -496,7 +502,7 @@ impl Params {
             return Err(Error::config(
                 "subdomain_bc",
                 format!(
-                    "integrator = \"imex\" needs subdomain_bc = \"periodic\" (or boxes spanning Lx, \
+                    "integrator = {it:?} needs subdomain_bc = \"periodic\" (or boxes spanning Lx, \
                      and L for \"dirichlet\"), got {:?} with boxes {w} x {h} in {} x {}",
                     self.subdomain_bc.name(),
                     self.lx,
