@@ -1,6 +1,6 @@
-"""Work-precision of the semi-implicit integrator (integrator = "imex") against explicit Euler:
+"""Work-precision of the semi-implicit integrators ("imex", "imex2") against explicit Euler:
 error against a time-converged explicit reference (Euler, dt = 1/64) vs wall time and vs step
-count (= right-hand-side evaluations; one transform solve per imex step).
+count (one RHS evaluation and transform solve per imex step, two per imex2 step).
 
 Scenes (every run of a scene starts from one shared relaxed state via ``load_fields``):
 
