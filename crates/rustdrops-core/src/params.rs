@@ -315,6 +315,30 @@ fn positive(key: &str, v: f64) -> Result<()> {
 }
 
 impl Params {
+    /// The paper's Table S1 scene on an L x L channel: R = 8, xi = 2, eps = 0.05, M = 0.1,
+    /// d = 0.5, Pe = 2, dt = 0.5, 32-site periodic subdomains, Cahn–Hilliard, explicit Euler.
+    pub fn table_s1(l: usize) -> Self {
+        Params {
+            l,
+            lx: l,
+            r: 8.0,
+            xi: 2.0,
+            eps: 0.05,
+            m: 0.1,
+            d: 0.5,
+            pe: 2.0,
+            dt: 0.5,
+            l_sub: 32,
+            dynamics: Dynamics::CahnHilliard,
+            area_constraint: AreaConstraint::Penalty,
+            mu_area: 1.0,
+            subdomain_bc: SubdomainBc::Periodic,
+            laplacian: Stencil::Five,
+            advection: Advection::Central2,
+            integrator: Integrator::Euler,
+        }
+    }
+
     pub fn alpha(&self) -> f64 {
         self.eps / self.d
     }

@@ -1,0 +1,96 @@
+//! Engine invariants through the public Rust API (the physics tests proper are in tests/*.py).
+
+use rustdrops_core::params::{AreaConstraint, Dynamics, Params};
+use rustdrops_core::{Error, InitSpec, Simulation};
+
+fn dense(seed: u64) -> InitSpec {
+    InitSpec {
+        centers: vec![],
+        packing_fraction: 0.67,
+        seed,
+        frozen: vec![],
+    }
+}
+
+fn masses(sim: &Simulation) -> Vec<f64> {
+    sim.observe().iter().map(|o| o.mass).collect()
+}
+
+#[test]
+fn validation_names_the_key() {
+    let mut p = Params::table_s1(64);
+    p.d = -1.0;
+    match p.validate() {
+        Err(Error::Config { key, .. }) => assert_eq!(key, "d"),
+        other => panic!("expected a config error, got {other:?}"),
+    }
+    let mut p = Params::table_s1(64);
+    p.dt = 2.0;
+    let e = p.validate().unwrap_err().to_string();
+    assert!(
+        e.starts_with("dt: 2 exceeds the explicit stability bound"),
+        "{e}"
+    );
+    let mut p = Params::table_s1(64);
+    p.l_sub = 10;
+    assert!(matches!(p.validate(), Err(Error::Config { key, .. }) if key == "L_sub"));
+}
+
+#[test]
+fn mass_is_conserved_per_droplet_under_both_exact_dynamics() {
+    for (dy, area) in [
+        (Dynamics::CahnHilliard, AreaConstraint::None),
+        (Dynamics::AllenCahn, AreaConstraint::Lagrange),
+    ] {
+        let mut p = Params::table_s1(64);
+        p.pe = 20.0;
+        p.dynamics = dy;
+        p.area_constraint = area;
+        let mut sim = Simulation::new(p, &dense(1), 1).unwrap();
+        let m0 = masses(&sim);
+        sim.advance(1000.0).unwrap();
+        for (a, b) in m0.iter().zip(masses(&sim)) {
+            assert!(((b - a) / a).abs() < 1e-12, "{dy:?}: {a} -> {b}");
+        }
+    }
+}
+
+#[test]
+fn same_state_for_one_and_two_threads_and_after_restore() {
+    let p = Params::table_s1(64);
+    let mut a = Simulation::new(p.clone(), &dense(3), 1).unwrap();
+    let mut b = Simulation::new(p.clone(), &dense(3), 2).unwrap();
+    a.relax(50.0).unwrap();
+    b.relax(50.0).unwrap();
+    let snap = a.to_bytes();
+    a.advance(200.0).unwrap();
+    b.advance(200.0).unwrap();
+    assert_eq!(a.to_bytes(), b.to_bytes());
+    let mut c = Simulation::new(p, &dense(3), 2).unwrap();
+    c.load_bytes(&snap).unwrap();
+    c.advance(200.0).unwrap();
+    assert_eq!(a.to_bytes(), c.to_bytes());
+}
+
+#[test]
+fn restore_refuses_foreign_or_broken_checkpoints() {
+    let p = Params::table_s1(64);
+    let a = Simulation::new(p.clone(), &dense(0), 1).unwrap();
+    let mut q = p.clone();
+    q.pe = 3.0;
+    let mut b = Simulation::new(q, &dense(0), 1).unwrap();
+    assert!(matches!(
+        b.load_bytes(&a.to_bytes()),
+        Err(Error::Checkpoint(_))
+    ));
+    let bytes = a.to_bytes();
+    let mut c = Simulation::new(p, &dense(0), 1).unwrap();
+    assert!(matches!(
+        c.load_bytes(&bytes[..bytes.len() / 2]),
+        Err(Error::Checkpoint(_))
+    ));
+    assert!(matches!(
+        c.load_bytes(b"nonsense"),
+        Err(Error::Checkpoint(_))
+    ));
+}
