@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from .config import Config
@@ -43,6 +44,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.threads is not None:
         args.overrides.append(f"threads={args.threads}")
     cfg = cfg.with_overrides(args.overrides)
+    if not args.quiet:
+        der = cfg.derived
+        w, h = der["box"]
+        steps = (cfg.t_relax + cfg.t_sim) / cfg.dt_
+        print(f"{cfg.n_droplets} droplets in {cfg.Lx_} x {cfg.L}, d = {cfg.d}, Pe = {cfg.Pe}, "
+              f"{cfg.dynamics}, dt = {cfg.dt_} (explicit bound {der['dt_bound']:.4g}), "
+              f"boxes {w} x {h}, {cfg.n_droplets * w * h * steps:.2e} site-updates",
+              file=sys.stderr)
     table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False)
     print(f"wrote {args.out / 'trajectory.parquet'} ({table.num_rows} rows, "
           f"{cfg.n_droplets} droplets)")
