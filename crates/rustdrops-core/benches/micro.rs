@@ -22,7 +22,9 @@ fn main() {
     let geo = sim.geom;
     let k = kernel::Coeffs::new(&p);
     let vrow: Vec<f64> = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
-    let h = vec![0.1; p.l * p.lx];
+    let hv = vec![0.1; p.l * p.lx];
+    let bands = [hv.as_slice()];
+    let h = kernel::HRows::new(&bands, p.l, p.lx);
     let mut b = sim.boxes[0].clone();
     let reps = 2000;
     let time = |f: &mut dyn FnMut()| {

@@ -206,7 +206,7 @@ fn chem_pot<const NINE: bool, const C4: bool, const OVL: bool>(
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
     want_sums: bool,
 ) -> Sums {
     let s = geo.stride();
@@ -222,7 +222,7 @@ fn chem_pot<const NINE: bool, const C4: bool, const OVL: bool>(
         let o = (r + PAD) * s + PAD;
         let out = &mut mu[o..][..w];
         if OVL {
-            let hrow = &hglob[(b.oy as usize + r) * lx..][..lx];
+            let hrow = hglob.row(b.oy as usize + r);
             mu_seg::<NINE, true>(&mut out[..n1], &v, &hrow[x0..], k);
             if n1 < w {
                 let v2 = Rows::seg(phi, s, r, n1, w - n1);
@@ -337,7 +337,7 @@ fn advance_generic<const NINE: bool, const C4: bool>(
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) {
     let xe = geo.x_edge();
     let ye = geo.y_edges(b.oy);
@@ -360,7 +360,7 @@ fn advance_generic<const NINE: bool, const C4: bool>(
 
 /// One explicit-Euler step of one droplet, given the global h = sum phi^2 (L x Lx; not read
 /// when `b.alone`) and the row velocities.
-pub fn advance(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
+pub fn advance(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &HRows) {
     if b.frozen {
         return;
     }
@@ -399,7 +399,7 @@ pub fn advance_with_moments(
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) -> Moments {
     #[cfg(target_arch = "x86_64")]
     if use_avx2() {
@@ -419,7 +419,7 @@ unsafe fn advance_with_moments_avx2(
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) -> Moments {
     if !b.frozen {
         advance_any(b, geo, k, vrow, hglob);
@@ -427,9 +427,36 @@ unsafe fn advance_with_moments_avx2(
     b.recentre_moments_impl(geo)
 }
 
+/// The global h = sum_i phi_i^2 (L x Lx), stored as consecutive bands of `band_rows` rows
+/// (separate arrays, so that the workers of a multi-threaded step can each write some; one band
+/// of all rows on one thread).
+#[derive(Clone, Copy)]
+pub struct HRows<'a> {
+    bands: &'a [&'a [f64]],
+    band_rows: usize,
+    lx: usize,
+}
+
+impl<'a> HRows<'a> {
+    pub fn new(bands: &'a [&'a [f64]], band_rows: usize, lx: usize) -> Self {
+        HRows {
+            bands,
+            band_rows,
+            lx,
+        }
+    }
+
+    /// Row y of h.
+    #[inline(always)]
+    pub fn row(&self, y: usize) -> &'a [f64] {
+        let (b, r) = (y / self.band_rows, y % self.band_rows);
+        &self.bands[b][r * self.lx..][..self.lx]
+    }
+}
+
 /// Accumulate h = sum_i phi_i^2 over the rows [y0, y0 + chunk.len() / Lx) of the global grid
 /// into `chunk` (zeroed first), boxes in index order (so every site's sum has a fixed order).
-pub fn h_band(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+pub fn h_band(chunk: &mut [f64], y0: usize, boxes: &[&Subdomain], geo: &Geom) {
     #[cfg(target_arch = "x86_64")]
     if use_avx2() {
         // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
@@ -441,12 +468,12 @@ pub fn h_band(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn h_band_avx2(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+unsafe fn h_band_avx2(chunk: &mut [f64], y0: usize, boxes: &[&Subdomain], geo: &Geom) {
     h_band_any(chunk, y0, boxes, geo);
 }
 
 #[inline(always)]
-fn h_band_any(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
+fn h_band_any(chunk: &mut [f64], y0: usize, boxes: &[&Subdomain], geo: &Geom) {
     let lx = geo.lx;
     chunk.fill(0.0);
     let y1 = y0 + chunk.len() / lx;
@@ -476,12 +503,12 @@ fn h_band_any(chunk: &mut [f64], y0: usize, boxes: &[Subdomain], geo: &Geom) {
 /// `advance_any` compiled for AVX2 (call only where the CPU has it).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
+unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &HRows) {
     advance_any(b, geo, k, vrow, hglob);
 }
 
 #[inline(always)]
-fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
+fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &HRows) {
     if let Some(sp) = &k.spectral {
         match (k.advection, k.integrator) {
             (Advection::Central2, Integrator::Imex2) => {
@@ -559,7 +586,7 @@ fn stage_g<const FIRST: bool>(
     alone: bool,
     geo: &Geom,
     k: &Coeffs,
-    hglob: &[f64],
+    hglob: &HRows,
 ) {
     let s = geo.stride();
     let (w, h, lx) = (geo.w, geo.h, geo.lx);
@@ -571,7 +598,7 @@ fn stage_g<const FIRST: bool>(
         if alone {
             g_seg::<false>(out, c, &[], k);
         } else {
-            let hrow = &hglob[(b_oy as usize + r) * lx..][..lx];
+            let hrow = hglob.row(b_oy as usize + r);
             if FIRST {
                 g_seg::<true>(&mut out[..n1], c, &hrow[x0..], k);
                 if n1 < w {
@@ -636,7 +663,7 @@ fn advance_imex<const C4: bool, const SECOND: bool>(
     k: &Coeffs,
     sp: &Spectral,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) {
     let xe = geo.x_edge();
     let ye = geo.y_edges(b.oy);

@@ -14,6 +14,7 @@ pub mod refkernel;
 pub mod rng;
 pub mod sim;
 pub mod subdomain;
+mod team;
 
 pub use error::{Error, Result};
 pub use params::{

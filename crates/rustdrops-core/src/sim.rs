@@ -4,10 +4,15 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::kernel::{self, Coeffs};
+use crate::kernel::{self, Coeffs, HRows};
 use crate::params::{Params, PHI0};
 use crate::rng::Rng;
 use crate::subdomain::{Geom, Moments, Subdomain};
+use crate::team::{row_offsets, wait_for, Layout, Queue, Slot};
+
+/// Rows of h built per pass over the boxes (16 rows of a 128-wide channel are 16 KB, within
+/// L1 with the box rows streaming through); does not change any sum's order.
+const H_BAND_ROWS: usize = 16;
 
 /// How droplets are placed before relaxation.
 #[derive(Debug, Clone)]
@@ -142,6 +147,67 @@ pub fn random_centers(p: &Params, n: usize, seed: u64) -> Result<Vec<(f64, f64)>
         }
     }
     Ok(out)
+}
+
+/// Health checks on fresh moments `ms` (one per box), then recentre every box whose body
+/// centroid is more than 2 sites off its box centre. `t`, `step` only label an error. Returns
+/// whether any box moved.
+fn recentre<B: std::ops::DerefMut<Target = Subdomain>>(
+    boxes: &mut [B],
+    ms: &[Moments],
+    geo: &Geom,
+    params: &Params,
+    t: f64,
+    step: u64,
+) -> Result<bool> {
+    for (i, m) in ms.iter().enumerate() {
+        if let Some((v, r, c)) = m.bad {
+            let b = &boxes[i];
+            return Err(Error::Blowup {
+                t,
+                step,
+                droplet: i,
+                what: format!(
+                    "phi = {v} at site (x = {}, y = {})",
+                    (b.ox + c as i64).rem_euclid(geo.lx as i64),
+                    b.oy + r as i64
+                ),
+                hint: format!(
+                    "dt = {} against the explicit bound {:.4}, or Pe = {} too high",
+                    params.dt,
+                    params.dt_bound(),
+                    params.pe
+                ),
+            });
+        }
+        if m.edge_max > 0.25 * PHI0 && !boxes[i].frozen {
+            return Err(Error::Escape {
+                t,
+                step,
+                droplet: i,
+                l_sub: params.l_sub,
+            });
+        }
+    }
+    let mut moved = false;
+    for (b, m) in boxes.iter_mut().zip(ms) {
+        if b.frozen || m.wsum <= 0.0 {
+            continue;
+        }
+        let cx = m.wx / m.wsum - geo.w as f64 / 2.0;
+        let cy = m.wy / m.wsum - geo.h as f64 / 2.0;
+        let sx = if cx.abs() > 2.0 { cx.round() as i64 } else { 0 };
+        let mut sy = 0;
+        if cy.abs() > 2.0 && geo.h < geo.l {
+            let target = (b.oy + cy.round() as i64).clamp(0, (geo.l - geo.h) as i64);
+            sy = target - b.oy;
+        }
+        if sx != 0 || sy != 0 {
+            moved = true;
+        }
+        b.shift(geo, sx, sy);
+    }
+    Ok(moved)
 }
 
 impl Simulation {
@@ -288,23 +354,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// h = sum_i phi_i^2 on the global grid, built in row bands (deterministic order).
-    fn build_h(&mut self) {
-        let (geo, boxes) = (self.geom, &self.boxes);
-        // row bands: enough for load balance, few enough that the per-band scan over all boxes
-        // stays small at large N (the band size does not change any sum's order)
-        let band = (geo.l / (8 * self.threads.max(1))).max(4);
-        let lx = geo.lx;
-        self.h
-            .par_chunks_mut(band * lx)
-            .enumerate()
-            .for_each(|(bi, chunk)| kernel::h_band(chunk, bi * band, boxes, &geo));
-    }
-
-    /// One step of every droplet. With `moments`, also returns the recentring moments of the new
-    /// fields, computed in the same parallel pass while each box is still in cache (saves a
-    /// pass over all boxes and one thread synchronisation per time unit).
-    fn step_once(&mut self, flow: bool, moments: bool) -> Option<Vec<Moments>> {
+    /// Refresh the `alone` flags if any box moved since they were computed.
+    fn refresh_alone(&mut self) {
         if self.alone_at.len() != self.boxes.len()
             || self
                 .boxes
@@ -315,24 +366,36 @@ impl Simulation {
             crate::subdomain::mark_alone(&mut self.boxes, &self.geom);
             self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
         }
-        self.build_h();
+    }
+
+    /// One step of every droplet on the calling thread. With `moments`, also returns the
+    /// recentring moments of the new fields, computed while each box is still in cache.
+    fn step_once(&mut self, flow: bool, moments: bool) -> Option<Vec<Moments>> {
+        self.refresh_alone();
         let geo = self.geom;
+        {
+            // bands of rows small enough that a band of h stays in L1 while the boxes add to it
+            let refs: Vec<&Subdomain> = self.boxes.iter().collect();
+            let band = H_BAND_ROWS * geo.lx;
+            for (bi, chunk) in self.h.chunks_mut(band).enumerate() {
+                kernel::h_band(chunk, bi * H_BAND_ROWS, &refs, &geo);
+            }
+        }
         let k = &self.coeffs;
-        let h = &self.h;
+        let bands = [self.h.as_slice()];
+        let h = HRows::new(&bands, geo.l, geo.lx);
         let vrow = if flow { &self.vrow } else { &self.zero_vrow };
         if moments {
             Some(
                 self.boxes
-                    .par_iter_mut()
-                    .map(|b| kernel::advance_with_moments(b, &geo, k, vrow, h))
+                    .iter_mut()
+                    .map(|b| kernel::advance_with_moments(b, &geo, k, vrow, &h))
                     .collect(),
             )
         } else {
-            self.boxes.par_iter_mut().for_each(|b| {
-                if !b.frozen {
-                    kernel::advance(b, &geo, k, vrow, h);
-                }
-            });
+            for b in self.boxes.iter_mut().filter(|b| !b.frozen) {
+                kernel::advance(b, &geo, k, vrow, &h);
+            }
             None
         }
     }
@@ -346,76 +409,185 @@ impl Simulation {
 
     /// Health checks and recentring from fresh moments.
     fn check_and_recentre(&mut self, ms: Vec<Moments>) -> Result<()> {
-        let geo = self.geom;
-        let t = self.time();
-        for (i, m) in ms.iter().enumerate() {
-            if let Some((v, r, c)) = m.bad {
-                let b = &self.boxes[i];
-                return Err(Error::Blowup {
-                    t,
-                    step: self.step,
-                    droplet: i,
-                    what: format!(
-                        "phi = {v} at site (x = {}, y = {})",
-                        (b.ox + c as i64).rem_euclid(geo.lx as i64),
-                        b.oy + r as i64
-                    ),
-                    hint: format!(
-                        "dt = {} against the explicit bound {:.4}, or Pe = {} too high",
-                        self.params.dt,
-                        self.params.dt_bound(),
-                        self.params.pe
-                    ),
-                });
-            }
-            if m.edge_max > 0.25 * PHI0 && !self.boxes[i].frozen {
-                return Err(Error::Escape {
-                    t,
-                    step: self.step,
-                    droplet: i,
-                    l_sub: self.params.l_sub,
-                });
-            }
+        let (t, step) = (self.time(), self.step);
+        let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
+        recentre(&mut refs, &ms, &self.geom, &self.params, t, step).map(|_| ())
+    }
+
+    fn advance_steps(&mut self, n: u64, flow: bool) -> Result<()> {
+        if n == 0 {
+            return Ok(());
         }
-        for (b, m) in self.boxes.iter_mut().zip(&ms) {
-            if b.frozen || m.wsum <= 0.0 {
-                continue;
+        if self.threads > 1 && self.boxes.len() > 1 {
+            return self.advance_team(n, flow);
+        }
+        let per = self.params.steps_per_unit() * self.check_every;
+        for _ in 0..n {
+            let counter = 1 + if flow { self.step } else { self.relax_steps };
+            let ms = self.step_once(flow, counter % per == 0);
+            if flow {
+                self.step = counter;
+            } else {
+                self.relax_steps = counter;
             }
-            let cx = m.wx / m.wsum - geo.w as f64 / 2.0;
-            let cy = m.wy / m.wsum - geo.h as f64 / 2.0;
-            let sx = if cx.abs() > 2.0 { cx.round() as i64 } else { 0 };
-            let mut sy = 0;
-            if cy.abs() > 2.0 && geo.h < geo.l {
-                let target = (b.oy + cy.round() as i64).clamp(0, (geo.l - geo.h) as i64);
-                sy = target - b.oy;
+            if let Some(ms) = ms {
+                self.check_and_recentre(ms)?;
             }
-            b.shift(&geo, sx, sy);
         }
         Ok(())
     }
 
-    fn advance_steps(&mut self, n: u64, flow: bool) -> Result<()> {
+    /// `advance_steps` on a team of `threads` workers (see `team.rs`): per step, the bands of
+    /// h, then the boxes, as claimable items; on a check step whoever finishes the last box
+    /// runs the health checks and recentring and re-plans the layout if a box moved.
+    fn advance_team(&mut self, n: u64, flow: bool) -> Result<()> {
+        use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
+        use std::sync::{Mutex, RwLock};
+        self.refresh_alone();
+        let geo = self.geom;
+        let lx = geo.lx;
+        let nb = self.boxes.len();
         let per = self.params.steps_per_unit() * self.check_every;
-        let pool = std::sync::Arc::clone(&self.pool);
-        let mut res = Ok(());
-        pool.install(|| {
-            for _ in 0..n {
-                let counter = 1 + if flow { self.step } else { self.relax_steps };
-                let ms = self.step_once(flow, counter % per == 0);
-                if flow {
-                    self.step = counter;
-                } else {
-                    self.relax_steps = counter;
+        let base = if flow { self.step } else { self.relax_steps };
+        let flow_step = self.step;
+        let plan = |oy: &[i64]| Layout::new(oy, self.threads, &geo, H_BAND_ROWS);
+        let lay0 = plan(&row_offsets(self.boxes.iter()));
+        let t = lay0.workers();
+        let nbands = geo.l.div_ceil(H_BAND_ROWS);
+        let hbands: Vec<Slot<RwLock<Vec<f64>>>> = (0..nbands)
+            .map(|b| {
+                let rows = H_BAND_ROWS.min(geo.l - b * H_BAND_ROWS);
+                Slot(RwLock::new(vec![0.0; rows * lx]))
+            })
+            .collect();
+        let cells: Vec<Slot<RwLock<Subdomain>>> = std::mem::take(&mut self.boxes)
+            .into_iter()
+            .map(|b| Slot(RwLock::new(b)))
+            .collect();
+        let moms: Vec<Slot<Mutex<Moments>>> = (0..nb)
+            .map(|_| Slot(Mutex::new(Moments::default())))
+            .collect();
+        let layout = RwLock::new(lay0);
+        let queues: Vec<Slot<Queue>> = (0..t).map(|_| Slot(Queue::new())).collect();
+        queues.iter().for_each(|q| q.0.open(0));
+        let epoch = AtomicU32::new(0);
+        let finished = AtomicUsize::new(0);
+        let stop = AtomicBool::new(false);
+        let done = AtomicU64::new(n);
+        let failed: Mutex<Option<Error>> = Mutex::new(None);
+        let (k, params) = (&self.coeffs, &self.params);
+        let vrow = if flow { &self.vrow } else { &self.zero_vrow };
+        // health checks and recentring on all boxes (one thread, all other workers idle)
+        let serial = |s: u64, counter: u64| {
+            let ms: Vec<Moments> = moms.iter().map(|m| *m.0.lock().unwrap()).collect();
+            let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
+            let step = if flow { counter } else { flow_step };
+            let time = step as f64 * params.dt;
+            match recentre(&mut guards, &ms, &geo, params, time, step) {
+                Err(e) => {
+                    *failed.lock().unwrap() = Some(e);
+                    done.store(s + 1, Ordering::Relaxed);
+                    stop.store(true, Ordering::Release);
                 }
-                if let Some(ms) = ms {
-                    if let Err(e) = self.check_and_recentre(ms) {
-                        res = Err(e);
-                        return;
+                Ok(true) => {
+                    let origins: Vec<(i64, i64)> = guards.iter().map(|b| (b.ox, b.oy)).collect();
+                    let alone = crate::subdomain::alone_flags(&origins, &geo);
+                    for (b, a) in guards.iter_mut().zip(alone) {
+                        b.alone = a;
                     }
+                    let oy: Vec<i64> = origins.iter().map(|o| o.1).collect();
+                    *layout.write().unwrap() = plan(&oy);
+                }
+                Ok(false) => {}
+            }
+        };
+        self.pool.broadcast(|ctx| {
+            let w = ctx.index();
+            if w >= t {
+                return;
+            }
+            let mut e = 0u32;
+            for s in 0..n {
+                let counter = base + s + 1;
+                let check = counter % per == 0;
+                for phase in 0..2 {
+                    let mut last = false;
+                    {
+                        let lay = layout.read().unwrap();
+                        let (lists, total) = if phase == 0 {
+                            (&lay.bands, nbands)
+                        } else {
+                            (&lay.owned, nb)
+                        };
+                        // h is read-only in the box phase: read every band once
+                        let hg: Vec<_> = if phase == 1 {
+                            hbands.iter().map(|b| b.0.read().unwrap()).collect()
+                        } else {
+                            Vec::new()
+                        };
+                        let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
+                        let h = HRows::new(&hs, H_BAND_ROWS, lx);
+                        // own queue first, then help the others
+                        for qi in (0..t).map(|j| (w + j) % t) {
+                            while let Some(item) = queues[qi].0.claim(e, lists[qi].len()) {
+                                let i = lists[qi][item];
+                                if phase == 0 {
+                                    let mut band = hbands[i].0.write().unwrap();
+                                    let guards: Vec<_> = lay.touching[i]
+                                        .iter()
+                                        .map(|&j| cells[j].0.read().unwrap())
+                                        .collect();
+                                    let refs: Vec<&Subdomain> =
+                                        guards.iter().map(|g| &**g).collect();
+                                    kernel::h_band(&mut band, i * H_BAND_ROWS, &refs, &geo);
+                                } else {
+                                    let mut b = cells[i].0.write().unwrap();
+                                    if check {
+                                        let m =
+                                            kernel::advance_with_moments(&mut b, &geo, k, vrow, &h);
+                                        *moms[i].0.lock().unwrap() = m;
+                                    } else if !b.frozen {
+                                        kernel::advance(&mut b, &geo, k, vrow, &h);
+                                    }
+                                }
+                                if finished.fetch_add(1, Ordering::AcqRel) + 1 == total {
+                                    last = true;
+                                }
+                            }
+                        }
+                    }
+                    if last {
+                        // this worker completed the phase: serial part, then open the next
+                        if phase == 1 && check {
+                            serial(s, counter);
+                        }
+                        finished.store(0, Ordering::Relaxed);
+                        queues.iter().for_each(|q| q.0.open(e + 1));
+                        epoch.store(e + 1, Ordering::Release);
+                    }
+                    wait_for(&epoch, e + 1);
+                    e += 1;
+                }
+                if stop.load(Ordering::Acquire) {
+                    break;
                 }
             }
         });
-        res
+        self.boxes = cells
+            .into_iter()
+            .map(|c| c.0.into_inner().unwrap())
+            .collect();
+        self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
+        let done = done.load(Ordering::Relaxed);
+        if flow {
+            self.step = base + done;
+        } else {
+            self.relax_steps = base + done;
+        }
+        match failed.into_inner().unwrap() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// Relax for `t` time units at Pe = 0 (does not advance the flow clock).

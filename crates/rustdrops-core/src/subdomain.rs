@@ -152,20 +152,30 @@ fn x_meet(a: usize, b: usize, w: usize, lx: usize) -> bool {
 /// Mark every box that no other box intersects (`alone`): sweep over boxes sorted by row
 /// offset, so the cost is N log N plus the pairs that share rows.
 pub(crate) fn mark_alone(boxes: &mut [Subdomain], g: &Geom) {
+    let origins: Vec<(i64, i64)> = boxes.iter().map(|b| (b.ox, b.oy)).collect();
+    for (b, a) in boxes.iter_mut().zip(alone_flags(&origins, g)) {
+        b.alone = a;
+    }
+}
+
+/// For boxes at origins (ox, oy): whether no other box intersects each one.
+pub(crate) fn alone_flags(origins: &[(i64, i64)], g: &Geom) -> Vec<bool> {
     static OFF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let n = origins.len();
     // RUSTDROPS_NO_ALONE=1 turns the skip off (to measure what it buys)
     if *OFF.get_or_init(|| std::env::var_os("RUSTDROPS_NO_ALONE").is_some()) {
-        boxes.iter_mut().for_each(|b| b.alone = false);
-        return;
+        return vec![false; n];
     }
-    let n = boxes.len();
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by_key(|&i| (boxes[i].oy, i));
+    order.sort_by_key(|&i| (origins[i].1, i));
     let mut alone = vec![true; n];
-    let x0: Vec<usize> = boxes.iter().map(|b| b.gx0(g)).collect();
+    let x0: Vec<usize> = origins
+        .iter()
+        .map(|o| o.0.rem_euclid(g.lx as i64) as usize)
+        .collect();
     for (k, &i) in order.iter().enumerate() {
         for &j in &order[k + 1..] {
-            if boxes[j].oy >= boxes[i].oy + g.h as i64 {
+            if origins[j].1 >= origins[i].1 + g.h as i64 {
                 break;
             }
             if x_meet(x0[i], x0[j], g.w, g.lx) {
@@ -174,9 +184,7 @@ pub(crate) fn mark_alone(boxes: &mut [Subdomain], g: &Geom) {
             }
         }
     }
-    for (b, a) in boxes.iter_mut().zip(alone) {
-        b.alone = a;
-    }
+    alone
 }
 
 /// One droplet: field, position of its box, scratch buffers.
@@ -260,16 +268,16 @@ impl Subdomain {
     pub(crate) fn recentre_moments_impl(&self, g: &Geom) -> Moments {
         let s = g.stride();
         let w = g.w;
-        // per column: sum phi, sum w, sum w y, max |phi|
+        // per column: sum phi, sum w, sum w y, count of runaway sites |phi| >= 25 phi0
         let mut acc = vec![0.0f64; 4 * w];
         let (cm0, rest) = acc.split_at_mut(w);
         let (cws, rest) = rest.split_at_mut(w);
-        let (cwy, camax) = rest.split_at_mut(w);
+        let (cwy, cnbad) = rest.split_at_mut(w);
         for r in 0..g.h {
             let yc = r as f64 + 0.5;
             let row = &self.phi[(r + PAD) * s + PAD..][..w];
-            let (cm0, cws, cwy, camax) =
-                (&mut cm0[..w], &mut cws[..w], &mut cwy[..w], &mut camax[..w]);
+            let (cm0, cws, cwy, cnbad) =
+                (&mut cm0[..w], &mut cws[..w], &mut cwy[..w], &mut cnbad[..w]);
             for c in 0..w {
                 let p = row[c];
                 // compare-and-select forms (not f64::max, whose NaN rules cost a blend); a NaN
@@ -279,23 +287,23 @@ impl Subdomain {
                 cm0[c] += p;
                 cws[c] += wt;
                 cwy[c] += wt * yc;
-                let a = p.abs();
-                camax[c] = if a > camax[c] { a } else { camax[c] };
+                // a count, not a running max: a max-update compiled to a masked store
+                cnbad[c] += if p.abs() >= 25.0 * PHI0 { 1.0 } else { 0.0 };
             }
         }
         let mut m = Moments::default();
-        let (mut m0, mut amax) = (0.0, 0.0f64);
+        let (mut m0, mut nbad) = (0.0, 0.0f64);
         let mut xc = 0.5;
         for c in 0..w {
             m0 += cm0[c];
             m.wsum += cws[c];
             m.wx += cws[c] * xc;
             m.wy += cwy[c];
-            amax = amax.max(camax[c]);
+            nbad += cnbad[c];
             xc += 1.0;
         }
         // a NaN makes m0 NaN, an infinity makes it non-finite or NaN
-        if !(m0.is_finite() && amax < 25.0 * PHI0) {
+        if !(m0.is_finite() && nbad == 0.0) {
             let bad = (0..g.h)
                 .map(|r| (r, &self.phi[(r + PAD) * s + PAD..][..w]))
                 .find(|(_, row)| row.iter().any(|p| p.is_nan() || p.abs() >= 25.0 * PHI0))
@@ -308,24 +316,43 @@ impl Subdomain {
     }
 
     /// Largest phi on the box edges that are neither walls nor the true periodic seam.
+    #[inline(always)]
     fn edge_max(&self, g: &Geom) -> f64 {
         let s = g.stride();
         let w = g.w;
         let row = |r: usize| &self.phi[(r + PAD) * s + PAD..][..w];
-        let mut emax: f64 = 0.0;
+        // compare-and-select (NaN ignored, as f64::max does) in independent chains: f64::max
+        // folds were one serial, blend-laden chain and cost ~4% of a step
+        let sel = |a: f64, b: f64| if b > a { b } else { a };
+        let mut e = [0.0f64; 4];
         if !g.x_global() {
-            for r in 0..g.h {
+            for r in (0..g.h).step_by(2) {
                 let x = row(r);
-                emax = emax.max(x[0]).max(x[w - 1]);
+                e[0] = sel(e[0], x[0]);
+                e[1] = sel(e[1], x[w - 1]);
+                if r + 1 < g.h {
+                    let y = row(r + 1);
+                    e[2] = sel(e[2], y[0]);
+                    e[3] = sel(e[3], y[w - 1]);
+                }
             }
         }
-        if self.oy != 0 {
-            emax = row(0).iter().fold(emax, |a, &b| a.max(b));
+        let (top, bottom) = (self.oy != 0, self.oy as usize + g.h != g.l);
+        if top || bottom {
+            // element-wise over the row (vectorises), then one short reduction
+            let mut m = vec![0.0f64; w];
+            for (flag, r) in [(top, 0), (bottom, g.h - 1)] {
+                if flag {
+                    for (a, &b) in m.iter_mut().zip(row(r)) {
+                        *a = sel(*a, b);
+                    }
+                }
+            }
+            for (k, &v) in m.iter().enumerate() {
+                e[k % 4] = sel(e[k % 4], v);
+            }
         }
-        if self.oy as usize + g.h != g.l {
-            emax = row(g.h - 1).iter().fold(emax, |a, &b| a.max(b));
-        }
-        emax
+        sel(sel(e[0], e[1]), sel(e[2], e[3]))
     }
 
     /// Moments and health checks of the interior.

@@ -94,3 +94,37 @@ fn restore_refuses_foreign_or_broken_checkpoints() {
         Err(Error::Checkpoint(_))
     ));
 }
+
+/// The multi-threaded step (worker team, `team.rs`) stops at the same step with the same error
+/// as one thread, and gives the same bytes with more threads than droplets.
+#[test]
+fn team_errors_and_thread_counts_match_one_thread() {
+    let mut p = Params::table_s1(64);
+    p.l_sub = 24;
+    p.pe = 2500.0;
+    let run = |th: usize| {
+        let mut s = Simulation::new(p.clone(), &dense(5), th).unwrap();
+        s.relax(20.0).unwrap();
+        let e = s.advance(400.0).unwrap_err();
+        assert!(matches!(e, Error::Escape { .. }), "{e}");
+        (e.to_string(), s.step, s.to_bytes())
+    };
+    let one = run(1);
+    for th in [2, 3] {
+        assert_eq!(run(th), one, "threads = {th}");
+    }
+    let two = InitSpec {
+        centers: vec![(16.0, 16.0), (40.0, 44.0)],
+        packing_fraction: 0.0,
+        seed: 0,
+        frozen: vec![],
+    };
+    let p = Params::table_s1(64);
+    let mut a = Simulation::new(p.clone(), &two, 1).unwrap();
+    let mut b = Simulation::new(p, &two, 4).unwrap();
+    for s in [&mut a, &mut b] {
+        s.relax(30.0).unwrap();
+        s.advance(30.0).unwrap();
+    }
+    assert_eq!(a.to_bytes(), b.to_bytes());
+}
