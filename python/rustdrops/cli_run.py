@@ -48,11 +48,18 @@ def _run(args: argparse.Namespace) -> int:
         der = cfg.derived
         w, h = der["box"]
         steps = (cfg.t_relax + cfg.t_sim) / cfg.dt_
+        dts = (f"dt chosen after relaxation for target_error = {cfg.target_error:g}"
+               if cfg.target_error is not None else f"dt = {cfg.dt_}")
         print(f"{cfg.n_droplets} droplets in {cfg.Lx_} x {cfg.L}, d = {cfg.d}, Pe = {cfg.Pe}, "
-              f"{cfg.dynamics}, dt = {cfg.dt_} (explicit bound {der['dt_bound']:.4g}), "
+              f"{cfg.dynamics}, {dts} (explicit bound {der['dt_bound']:.4g}), "
               f"boxes {w} x {h}, {cfg.n_droplets * w * h * steps:.2e} site-updates",
               file=sys.stderr)
     table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False)
+    sel = args.out / "dt_selection.json"
+    if cfg.target_error is not None and sel.is_file():
+        from .timestep import DtChoice, describe
+
+        print(describe(DtChoice.from_json(sel.read_text())), file=sys.stderr)
     print(f"wrote {args.out / 'trajectory.parquet'} ({table.num_rows} rows, "
           f"{cfg.n_droplets} droplets)")
     return 0

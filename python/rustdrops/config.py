@@ -36,7 +36,9 @@ class Config:
     """All parameters of one run. Keys follow the paper's symbols.
 
     ``None`` means "derive it": ``Lx = L``, ``dt`` from Table S1 (or the largest stable power of
-    two for an untabulated ``d``), ``L_sub`` from ``auto_l_sub(R, xi)``.
+    two for an untabulated ``d``), ``L_sub`` from ``auto_l_sub(R, xi)``. ``target_error``
+    (instead of ``dt``) makes ``run`` choose dt on the relaxed scene so that the estimated
+    relative time error of <V_par> is at most this (``rustdrops.timestep``).
     """
 
     # --- channel and droplets (Table S1)
@@ -59,6 +61,7 @@ class Config:
     laplacian: str = "5pt"
     advection: str = "central2"
     integrator: str = "euler"
+    target_error: float | None = None
     # --- run control (time units)
     t_relax: float = 1e4
     t_sim: float = 1e5
@@ -204,6 +207,16 @@ class Config:
             raise ConfigError(f"mu_area: must be >= 0, got {self.mu_area}", "mu_area")
         if self.dt is not None and self.dt <= 0:
             raise ConfigError(f"dt: must be > 0, got {self.dt}", "dt")
+        if self.target_error is not None:
+            if not 0 < self.target_error <= 0.5:
+                raise ConfigError(f"target_error: must be in (0, 0.5] (relative error of "
+                                  f"<V_par>), got {self.target_error}", "target_error")
+            if self.dt is not None:
+                raise ConfigError(f"target_error: give dt or target_error, not both (dt = "
+                                  f"{self.dt})", "target_error")
+            if not self.Pe > 0:
+                raise ConfigError("target_error: bounds the relative error of <V_par> and needs "
+                                  "Pe > 0; give dt instead", "target_error")
         if self.L_sub is not None and self.L_sub < 1:
             raise ConfigError(f"L_sub: must be >= 1, got {self.L_sub}", "L_sub")
         if self.centers is not None and len(self.centers) == 0:
@@ -363,14 +376,16 @@ _KINDS = {
     "L": "int", "Lx": "int", "R": "float", "xi": "float", "eps": "float", "M": "float",
     "d": "float", "Pe": "float", "packing_fraction": "float", "dt": "float", "L_sub": "int",
     "dynamics": "str", "area_constraint": "str", "mu_area": "float", "subdomain_bc": "str",
-    "laplacian": "str", "advection": "str", "integrator": "str", "t_relax": "float",
+    "laplacian": "str", "advection": "str", "integrator": "str", "target_error": "float",
+    "t_relax": "float",
     "t_sim": "float",
     "sample_every": "int", "seed": "int", "centers": "centers", "frozen": "intlist",
     "threads": "int", "check_every": "int", "overlap_every": "int", "overlap_dy": "int",
     "snapshot_every": "int",
     "flush_every": "int", "checkpoint_every": "int",
 }
-_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every", "mu_area"}
+_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every", "mu_area",
+             "target_error"}
 _DESC = {"int": "an integer", "float": "a number", "str": "a string", "centers": "pairs",
          "intlist": "integers"}
 

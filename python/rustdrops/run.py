@@ -9,6 +9,7 @@ Layout of a run directory::
     DIR/overlap.parquet        overlap profiles (if overlap_every > 0)
     DIR/snapshots.parquet      compact field snapshots (if snapshot_every > 0)
     DIR/checkpoint.bin         latest checkpoint (if checkpoint_every > 0)
+    DIR/dt_selection.json      the pilot that chose dt (if target_error is set)
     DIR/parts/                 parts written while the run goes on (each a valid Parquet file);
                                merged into the files above when the run ends
 
@@ -35,6 +36,7 @@ from . import __version__
 from .config import Config
 from .errors import CheckpointError, SimulationError
 from .simulation import Simulation
+from .timestep import DtChoice, select_dt, selection_metadata
 
 KINDS = ("trajectory", "profiles", "overlap", "snapshots")
 PHI0 = 2.0
@@ -143,7 +145,17 @@ def run(
     ovl_stride = cfg.overlap_every_ // cfg.sample_every
     ckpt_stride = cfg.checkpoint_every // cfg.sample_every if cfg.checkpoint_every else 0
 
-    sim = Simulation(cfg)
+    # with target_error, dt is chosen after the relaxation (timestep.select_dt) and kept in
+    # DIR/dt_selection.json, so that a resumed run steps with the same dt
+    choice: DtChoice | None = None
+    sel_path = outdir / "dt_selection.json" if outdir is not None else None
+    resuming = (resume and outdir is not None and (outdir / "checkpoint.bin").is_file())
+    if cfg.target_error is not None and resuming and sel_path is not None and sel_path.is_file():
+        choice = DtChoice.from_json(sel_path.read_text())
+    run_cfg = cfg
+    if cfg.target_error is not None:
+        run_cfg = cfg.replace(target_error=None, dt=choice.dt if choice else None)
+    sim = Simulation(run_cfg)
     meta = metadata(cfg)
     parts_dir = outdir / "parts" if outdir else None
     done = 0
@@ -166,6 +178,7 @@ def run(
             for k in KINDS:
                 (outdir / f"{k}.parquet").unlink(missing_ok=True)
             ck.unlink(missing_ok=True)
+            sel_path.unlink(missing_ok=True)
         parts_dir.mkdir(exist_ok=True)
         cfg.save(outdir / "config.toml")
 
@@ -177,6 +190,14 @@ def run(
         for k in range(n_sl):
             sim.relax(sl)
             bar.update((k + 1) * sl)
+    if cfg.target_error is not None and choice is None:
+        choice = select_dt(sim, run_cfg, cfg.target_error)
+        chosen = Simulation(run_cfg.replace(dt=choice.dt))
+        chosen.load_fields(sim.state_bytes())
+        sim = chosen
+        if sel_path is not None:
+            _atomic_write_bytes(sel_path, choice.to_json().encode())
+    meta.update(selection_metadata(choice))
 
     pending: dict[str, list[pa.Table]] = {k: [] for k in KINDS}
 
