@@ -21,7 +21,7 @@ AREA_CONSTRAINTS = ("penalty", "lagrange", "none")
 SUBDOMAIN_BCS = ("periodic", "noflux", "dirichlet")
 LAPLACIANS = ("5pt", "9pt")
 ADVECTIONS = ("central2", "central4")
-INTEGRATORS = ("euler", "imex", "imex2")
+INTEGRATORS = ("euler", "imex", "imex2", "etd1", "etdrk2")
 
 
 def auto_l_sub(R: float, xi: float) -> int:

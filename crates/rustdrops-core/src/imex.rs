@@ -1,4 +1,5 @@
-//! The exact linear solve of the stabilised semi-implicit (IMEX) Cahn–Hilliard step on one box.
+//! The exact linear solve of the stabilised semi-implicit (IMEX) Cahn–Hilliard step on one box,
+//! and the per-mode factors of the exponential integrators ([`crate::etd`]) on the same basis.
 //!
 //! With x edges wrapped (period w) and y edges mirrored about the cell faces, the 5-point
 //! Laplacian of a w x h box is diagonalised by an orthonormal real DFT basis in x and the
@@ -33,8 +34,14 @@ pub struct Spectral {
     qy: Vec<f64>,
     /// transpose of qy
     qyt: Vec<f64>,
-    /// inv[k * w + m] = 1 / (1 + dt M (S lam + kappa lam^2))
+    /// inv[k * w + m] = 1 / (1 + dt M (S lam + kappa lam^2)) (empty for the exponential
+    /// integrators)
     inv: Vec<f64>,
+    /// Per-mode factors of the exponential integrators (empty for imex / imex2), see
+    /// [`crate::etd`]: z = dt L, L = -M (kappa lam^2 + S lam); e^z, dt phi1(z), dt phi2(z).
+    pub(crate) ez: Vec<f64>,
+    pub(crate) q1: Vec<f64>,
+    pub(crate) q2: Vec<f64>,
 }
 
 /// Orthonormal real DFT basis of length n (columns: constant, (cos, sin) pairs, Nyquist cosine
@@ -126,7 +133,65 @@ impl Spectral {
             qyt: transpose(&qy, h),
             qy,
             inv,
+            ez: Vec::new(),
+            q1: Vec::new(),
+            q2: Vec::new(),
         }
+    }
+
+    /// Tables for w x h boxes and the exponential integrators: per mode z = dt L,
+    /// L = -M (kappa lam^2 + S lam), the factors e^z, dt phi1(z) and dt phi2(z)
+    /// ([`crate::etd::phi1`], [`crate::etd::phi2`]). The (0, 0) mode has z = 0 exactly
+    /// (1, dt, dt / 2), so the step conserves mass to round-off.
+    pub fn etd(w: usize, h: usize, dt: f64, m: f64, s: f64, kappa: f64) -> Self {
+        let (qx, lx) = dft_basis(w);
+        let (qy, ly) = dct2_basis(h);
+        let n = w * h;
+        let (mut ez, mut q1, mut q2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for k in 0..h {
+            for j in 0..w {
+                let lam = lx[j] + ly[k];
+                let z = if k == 0 && j == 0 {
+                    0.0
+                } else {
+                    -dt * m * (kappa * lam * lam + s * lam)
+                };
+                let i = k * w + j;
+                ez[i] = z.exp();
+                q1[i] = dt * crate::etd::phi1(z);
+                q2[i] = dt * crate::etd::phi2(z);
+            }
+        }
+        Spectral {
+            w,
+            h,
+            qxt: transpose(&qx, w),
+            qx,
+            qyt: transpose(&qy, h),
+            qy,
+            inv: Vec::new(),
+            ez,
+            q1,
+            q2,
+        }
+    }
+
+    /// `a` (h x w, row-major, rows = y) -> its mode coefficients, in place (`b`: scratch).
+    #[inline(always)]
+    pub fn forward(&self, a: &mut [f64], b: &mut [f64]) {
+        let (w, h) = (self.w, self.h);
+        // b = a qx   (x transform of every row), a = qy^T b (y transform)
+        matmul(&a[..h * w], &self.qx, &mut b[..h * w], h, w, w);
+        matmul(&self.qyt, &b[..h * w], &mut a[..h * w], h, h, w);
+    }
+
+    /// Inverse of [`Spectral::forward`]: mode coefficients in `a` -> field, in place.
+    #[inline(always)]
+    pub fn backward(&self, a: &mut [f64], b: &mut [f64]) {
+        let (w, h) = (self.w, self.h);
+        // b = qy a   (back in y), a = b qx^T (back in x)
+        matmul(&self.qy, &a[..h * w], &mut b[..h * w], h, h, w);
+        matmul(&b[..h * w], &self.qxt, &mut a[..h * w], h, w, w);
     }
 
     /// Solve: on entry `a` (h x w, row-major, rows = y) holds R; on exit row r of phi^{n+1} is
@@ -134,17 +199,12 @@ impl Spectral {
     #[inline(always)]
     pub fn solve(&self, a: &mut [f64], b: &mut [f64], out: &mut [f64], o0: usize, stride: usize) {
         let (w, h) = (self.w, self.h);
-        // b = a qx   (x transform of every row)
-        matmul(&a[..h * w], &self.qx, &mut b[..h * w], h, w, w);
-        // a = qy^T b (y transform), scaled by the inverse divisor
-        matmul(&self.qyt, &b[..h * w], &mut a[..h * w], h, h, w);
+        // to modes, scaled by the inverse divisor, back; then row by row into the caller's storage
+        self.forward(a, b);
         for (x, &d) in a[..h * w].iter_mut().zip(&self.inv) {
             *x *= d;
         }
-        // b = qy a   (back in y)
-        matmul(&self.qy, &a[..h * w], &mut b[..h * w], h, h, w);
-        // a = b qx^T (back in x), then row by row into the caller's storage
-        matmul(&b[..h * w], &self.qxt, &mut a[..h * w], h, w, w);
+        self.backward(a, b);
         for r in 0..h {
             out[o0 + r * stride..][..w].copy_from_slice(&a[r * w..][..w]);
         }

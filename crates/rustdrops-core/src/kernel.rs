@@ -11,6 +11,7 @@
 
 use std::sync::Arc;
 
+use crate::etd::advance_etd as etd;
 use crate::imex::Spectral;
 use crate::params::{Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, PHI0};
 use crate::subdomain::{fill_ghosts, Geom, Moments, Subdomain, PAD};
@@ -55,6 +56,17 @@ impl Coeffs {
             integrator: p.integrator,
             spectral: match p.integrator {
                 Integrator::Euler => None,
+                Integrator::Etd1 | Integrator::Etdrk2 => {
+                    let (w, h) = p.box_dims();
+                    Some(Arc::new(Spectral::etd(
+                        w,
+                        h,
+                        p.dt,
+                        p.m,
+                        p.etd_s(),
+                        p.kappa(),
+                    )))
+                }
                 Integrator::Imex | Integrator::Imex2 => {
                     let (w, h) = p.box_dims();
                     // imex2 solves with (1 - dt/2 L) in both stages
@@ -484,6 +496,18 @@ unsafe fn advance_avx2(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], 
 fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, vrow: &[f64], hglob: &[f64]) {
     if let Some(sp) = &k.spectral {
         match (k.advection, k.integrator) {
+            (Advection::Central2, Integrator::Etd1) => {
+                etd::<false, false>(b, geo, k, sp, vrow, hglob)
+            }
+            (Advection::Central4, Integrator::Etd1) => {
+                etd::<true, false>(b, geo, k, sp, vrow, hglob)
+            }
+            (Advection::Central2, Integrator::Etdrk2) => {
+                etd::<false, true>(b, geo, k, sp, vrow, hglob)
+            }
+            (Advection::Central4, Integrator::Etdrk2) => {
+                etd::<true, true>(b, geo, k, sp, vrow, hglob)
+            }
             (Advection::Central2, Integrator::Imex2) => {
                 advance_imex::<false, true>(b, geo, k, sp, vrow, hglob)
             }
@@ -550,7 +574,7 @@ fn g_seg_stage(out: &mut [f64], c: &[f64], c0: &[f64], hl: &[f64], k: &Coeffs) {
 /// at the step start (read only for overlapping boxes in the second stage).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn stage_g<const FIRST: bool>(
+pub(crate) fn stage_g<const FIRST: bool>(
     g: &mut [f64],
     src: &[f64],
     p0: &[f64],
@@ -592,7 +616,7 @@ fn stage_g<const FIRST: bool>(
 /// `src`, `g` with ghosts filled.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn stage_rhs<const C4: bool>(
+pub(crate) fn stage_rhs<const C4: bool>(
     out: &mut [f64],
     p0: &[f64],
     src: &[f64],

@@ -7,6 +7,7 @@
 //! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
 
 pub mod error;
+pub mod etd;
 pub mod imex;
 pub mod kernel;
 pub mod params;

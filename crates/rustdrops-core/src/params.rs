@@ -173,6 +173,13 @@ pub enum Integrator {
     /// Second-order variant of `Imex` for lone droplets: midpoint predictor, Crank–Nicolson
     /// corrector on the implicit part; other droplets frozen at the step start.
     Imex2,
+    /// Exponential Euler (ETD1) for Cahn–Hilliard: the linear part L = -M kappa A^2 (A = -lap)
+    /// integrated exactly per mode, phi' = e^{dt L} phi + dt phi1(dt L) N(phi); same transforms
+    /// as `Imex` (see `crate::etd`).
+    Etd1,
+    /// Cox–Matthews ETDRK2: an `Etd1` predictor a, then phi' = a + dt phi2(dt L) (N(a) - N(phi));
+    /// other droplets frozen at the step start (second order for lone droplets only).
+    Etdrk2,
 }
 
 impl Integrator {
@@ -181,9 +188,11 @@ impl Integrator {
             "euler" => Ok(Self::Euler),
             "imex" => Ok(Self::Imex),
             "imex2" => Ok(Self::Imex2),
+            "etd1" => Ok(Self::Etd1),
+            "etdrk2" => Ok(Self::Etdrk2),
             _ => Err(Error::config(
                 "integrator",
-                format!("got {s:?}, allowed: \"euler\", \"imex\", \"imex2\""),
+                format!("got {s:?}, allowed: \"euler\", \"imex\", \"imex2\", \"etd1\", \"etdrk2\""),
             )),
         }
     }
@@ -192,6 +201,8 @@ impl Integrator {
             Self::Euler => "euler",
             Self::Imex => "imex",
             Self::Imex2 => "imex2",
+            Self::Etd1 => "etd1",
+            Self::Etdrk2 => "etdrk2",
         }
     }
 }
@@ -248,6 +259,11 @@ impl std::fmt::Debug for Params {
         d.finish()
     }
 }
+
+/// D* of [`Params::etd_bound`] (rounded down).
+pub const ETD1_DSTAR: f64 = 3.4329;
+/// D* of [`Params::etd_bound`] (rounded down).
+pub const ETDRK2_DSTAR: f64 = 6.1960;
 
 /// dt of the paper's Table S1, where d is tabulated.
 pub fn table_dt(d: f64) -> Option<f64> {
@@ -473,6 +489,23 @@ impl Params {
                 ),
             ));
         }
+        let etd = self.etd_bound();
+        if self.dt > etd {
+            return Err(Error::config(
+                "dt",
+                format!(
+                    "{} exceeds the stability bound {:.4} of integrator = {:?} (its nonlinear part \
+                     is explicit; {:.1}x the explicit bound) with d = {}; use dt <= {:.4}, or \
+                     integrator = \"imex2\" for larger steps",
+                    self.dt,
+                    etd,
+                    self.integrator.name(),
+                    etd / bound,
+                    self.d,
+                    etd
+                ),
+            ));
+        }
         // Advective CFL of forward Euler with central differences (damped by diffusion; keep
         // the Courant number small so advection never sets the stability).
         let courant = self.vmax() * self.dt;
@@ -493,6 +526,36 @@ impl Params {
     /// derivative of the explicit (nonlinear) part of mu over phi in [0, phi0], h <= 2 phi0^2.
     pub fn imex_s(&self) -> f64 {
         2.0 * self.alpha() + 8.0 * self.eps
+    }
+
+    /// Stabilisation S kept in the linear part L = -M (kappa A^2 + S A) of the exponential
+    /// integrators: 0, so the whole nonlinear part is explicit and integrated by the phi
+    /// functions. Measured on the dense scene (docs/performance.md section 6): S = 2 alpha +
+    /// 8 eps (as imex) makes the <V_par> error of etd1 12x and of etdrk2 1.3x (dt = 1/2) to 7x
+    /// (dt = 32) larger, S / 2 (the least S without a step bound) 7x and 1.1x to 3x; the price
+    /// of S = 0 is the bound [`Params::etd_bound`], 17x (etd1) and 30x (etdrk2) the explicit
+    /// one at d = 0.5.
+    pub fn etd_s(&self) -> f64 {
+        0.0
+    }
+
+    /// Step bound of the exponential integrators (with S = 0; infinite for the others), from
+    /// the frozen-coefficient analysis of one mode, u' = -M kappa lam^2 u - M f lam u with
+    /// f in [0, fmax], fmax = 2 alpha + 8 eps (as in the explicit bound: phi in {0, phi0}, one
+    /// overlapping neighbour at phi0). With z = -dt M kappa lam^2 and r = f / (kappa lam) the
+    /// amplification factor depends on (z, r) only, and z r^2 = -dt M f^2 / kappa =: -D on every
+    /// mode, so the step is stable for all lam iff D <= D*: D* = 3.4329 (etd1; critical mode at
+    /// kappa lam = 0.80 fmax) and 6.1960 (etdrk2; kappa lam = 0.59 fmax), found by bisection and
+    /// checked in the unit tests. dt <= D* kappa / (M fmax^2); conservative where the critical
+    /// lam exceeds the lattice's largest eigenvalue, and for lone droplets (fmax = 2 alpha).
+    pub fn etd_bound(&self) -> f64 {
+        let dstar = match self.integrator {
+            Integrator::Etd1 => ETD1_DSTAR,
+            Integrator::Etdrk2 => ETDRK2_DSTAR,
+            _ => return f64::INFINITY,
+        };
+        let f = 2.0 * self.alpha() + 8.0 * self.eps;
+        dstar * self.kappa() / (self.m * f * f)
     }
 
     /// What `integrator = "imex"` needs: the box operator must be diagonalised by a real DFT in
