@@ -14,9 +14,9 @@
 //! a - phi = dt phi1 F(phi): they need only F, the explicit right-hand side (no L phi in real
 //! space), and one forward and one inverse transform per stage, so etd1 costs the four matrix
 //! products of imex and etdrk2 the eight of imex2. The (0, 0) mode has z = 0 (factors 1, dt,
-//! dt / 2) and F sums to zero over the box, so mass is conserved to round-off. S = 0 by default
-//! (`Params::etd_s`): the whole nonlinear part is explicit, its stiffness bounded by the kappa
-//! term (see docs/performance.md section 6).
+//! dt / 2) and F sums to zero over the box, so mass is conserved to round-off. S = 0
+//! (`Params::etd_s`): the whole nonlinear part is explicit, which is what sets the step bound
+//! `Params::etd_bound` (measured choice: docs/performance.md section 6).
 
 // dense row-major kernels index equal-length slices by one counter on purpose (vectorised form)
 #![allow(clippy::needless_range_loop)]
