@@ -197,6 +197,10 @@ def test_step_bounds_and_names() -> None:
     with pytest.raises(ConfigError) as ei:
         cfg(integrator="etd1", dt=32.0)
     assert ei.value.key == "dt" and "19.07" in str(ei.value)
+    bounds = {i: cfg(integrator=i, dt=0.5).derived["dt_bound_integrator"]
+              for i in ("euler", "imex2", "etd1", "etdrk2")}
+    assert bounds["euler"] == cfg().derived["dt_bound"] and bounds["imex2"] == math.inf
+    assert (round(bounds["etd1"], 2), round(bounds["etdrk2"], 2)) == (19.07, 34.42)
     assert cfg(integrator="etd1", dt=16.0).dt_ == 16.0
     assert cfg(integrator="etdrk2", dt=32.0).dt_ == 32.0
     assert cfg(integrator="etd1", d=0.05, dt=8.0).dt_ == 8.0   # 59x the explicit bound

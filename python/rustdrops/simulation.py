@@ -60,7 +60,8 @@ class Simulation:
         return self._e.box_shape
 
     def derived(self) -> dict[str, Any]:
-        """alpha, kappa, sigma, V, vmax, dt_bound and the box size."""
+        """alpha, kappa, sigma, V, vmax, dt_bound (explicit Euler), dt_bound_integrator (the
+        chosen integrator's: etd1 / etdrk2 have their own, imex / imex2 none) and the box size."""
         return dict(self._e.derived())
 
     # ------------------------------------------------------------------ time stepping

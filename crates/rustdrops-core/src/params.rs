@@ -558,6 +558,15 @@ impl Params {
         dstar * self.kappa() / (self.m * f * f)
     }
 
+    /// Step bound of the chosen integrator: the explicit one for euler, [`Params::etd_bound`]
+    /// for etd1 / etdrk2, infinite for imex / imex2 (the advective limit is separate).
+    pub fn integrator_bound(&self) -> f64 {
+        match self.integrator {
+            Integrator::Euler => self.dt_bound(),
+            _ => self.etd_bound(),
+        }
+    }
+
     /// What `integrator = "imex"` needs: the box operator must be diagonalised by a real DFT in
     /// x and a DCT-II in y (x edges wrapped, y edges mirrored) with the 5-point stencil.
     fn validate_imex(&self) -> Result<()> {

@@ -101,6 +101,7 @@ fn derived<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>> {
     out.set_item("V", p.v_unit())?;
     out.set_item("vmax", p.vmax())?;
     out.set_item("dt_bound", p.dt_bound())?;
+    out.set_item("dt_bound_integrator", p.integrator_bound())?;
     let (w, h) = p.box_dims();
     out.set_item("box", (w, h))?;
     Ok(out)
