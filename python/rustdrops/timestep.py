@@ -27,9 +27,11 @@ from .config import Config
 from .errors import ConfigError
 from .simulation import Simulation
 
-# order of the time error in <V_par> of each integrator (imex2's overlap coupling is first
-# order in dense scenes, docs/performance.md section 6, so it is treated as first order here)
-ORDER = {"euler": 1, "imex": 1, "imex2": 1, "etd1": 1, "etdrk2": 2}
+# nominal order of each integrator; the order used for the extrapolation is the one observed
+# on the scene between the three finest levels, clamped to [1, nominal] (imex2 and etdrk2
+# are second order for a lone droplet but first order in <V_par> in dense scenes, where the
+# other droplets' fields are frozen over a step: docs/performance.md section 6)
+ORDER = {"euler": 1, "imex": 1, "imex2": 2, "etd1": 1, "etdrk2": 2}
 COURANT = 0.1  # vmax dt limit of the advection (engine)
 DT_FLOOR = 2.0**-12
 
@@ -53,7 +55,7 @@ class DtChoice:
     dt: float
     estimated_error: float
     window: float
-    order: int
+    order: float
     limited_by: str
     levels: list[Level] = field(default_factory=list)
 
@@ -71,8 +73,9 @@ def dt_max(cfg: Config) -> tuple[float, str]:
     """The largest power-of-two step the integrator allows on this config, and the limit that
     set it ("stability" for the explicit bound, "courant" for vmax dt <= 0.1)."""
     lim, what = math.inf, "courant"
-    if cfg.integrator == "euler":
-        lim, what = cfg.derived["dt_bound"], "stability"
+    bound = cfg.derived.get("dt_bound_integrator", cfg.derived["dt_bound"])
+    if math.isfinite(bound):
+        lim, what = bound, "stability"
     vmax = cfg.vmax
     if vmax > 0 and COURANT / vmax < lim:
         lim, what = COURANT / vmax, "courant"
@@ -97,7 +100,7 @@ def select_dt(sim: Simulation, cfg: Config, target: float, *, window: float = 12
         raise ConfigError("target_error: bounds the relative error of <V_par> and needs Pe > 0, "
                           f"got Pe = {cfg.Pe}; give dt instead", "target_error")
     top, limited_by = dt_max(cfg)
-    p = ORDER.get(cfg.integrator, 1)
+    nominal = ORDER.get(cfg.integrator, 1)
     state = sim.state_bytes()
     window = max(window, 4 * top)
     window = math.ceil(window / top) * top
@@ -112,6 +115,11 @@ def select_dt(sim: Simulation, cfg: Config, target: float, *, window: float = 12
         wall = time.perf_counter() - t0
         x1, y1, a1 = _positions(s)
         runs.append((dt, int(round(window / dt)), x1 - x0, y1 - y0, a1, wall))
+    # observed order of the mean displacement from the three finest levels
+    m = [float(np.mean(r[2])) for r in runs[-3:]]
+    p = 1.0
+    if abs(m[1] - m[2]) > 0 and abs(m[0] - m[1]) > 0:
+        p = min(max(math.log2(abs(m[0] - m[1]) / abs(m[1] - m[2])), 1.0), float(nominal))
     # Richardson limit from the two finest levels
     (_, _, dxc, dyc, ac, _), (_, _, dxf, dyf, af, _) = runs[-2], runs[-1]
     f = 1.0 / (2**p - 1)

@@ -7,6 +7,8 @@
 //! * `scene/*`: the whole engine step of the default scene (L = 128, packing 0.67) on 1 and 2
 //!   threads, beside the tight reference kernel (`refkernel.rs`) on the same boxes.
 //!
+//! Run with:
+//!
 //!     cargo bench -p rustdrops-core --bench kernels            # all
 //!     cargo bench -p rustdrops-core --bench kernels -- scene   # one group
 
@@ -40,7 +42,11 @@ fn boxes(c: &mut Criterion) {
     ac.area_constraint = AreaConstraint::Penalty;
     let mut nine = base.clone();
     nine.laplacian = Stencil::Nine;
-    for (name, p) in [("ch_5pt", &base), ("ch_9pt", &nine), ("ac_penalty_5pt", &ac)] {
+    for (name, p) in [
+        ("ch_5pt", &base),
+        ("ch_9pt", &nine),
+        ("ac_penalty_5pt", &ac),
+    ] {
         let sim = relaxed(p, 1);
         let geo = sim.geom;
         let k = kernel::Coeffs::new(p);

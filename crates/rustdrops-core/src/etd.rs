@@ -22,7 +22,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::imex::Spectral;
-use crate::kernel::{stage_g, stage_rhs, Coeffs};
+use crate::kernel::{stage_g, stage_rhs, Coeffs, HRows};
 use crate::subdomain::{fill_ghosts, Geom, Subdomain, PAD};
 
 /// |z| below which phi2 is summed from its Taylor series (the closed form cancels there).
@@ -91,7 +91,7 @@ fn rhs<const C4: bool, const FIRST: bool>(
     geo: &Geom,
     k: &Coeffs,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) {
     let xe = geo.x_edge();
     let ye = geo.y_edges(b_oy);
@@ -112,7 +112,7 @@ pub(crate) fn advance_etd<const C4: bool, const SECOND: bool>(
     k: &Coeffs,
     sp: &Spectral,
     vrow: &[f64],
-    hglob: &[f64],
+    hglob: &HRows,
 ) {
     let s = geo.stride();
     let (w, h) = (geo.w, geo.h);
