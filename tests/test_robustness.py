@@ -141,6 +141,23 @@ def test_non_finite_field_is_caught_with_time_droplet_and_cause() -> None:
         sim.advance(5)
 
 
+@pytest.mark.parametrize("threads", [1, 2])
+def test_finite_runaway_is_caught_before_it_overflows(threads: int) -> None:
+    """A finite value far above phi0 (here 1e3) is reported as such at the next check, not
+    later as a NaN (the health check's poisoned sum treats |phi| >= 25 phi0 as infinite)."""
+    sim = Simulation(small(centers=[(20.0, 20.0), (44.0, 40.0)], threads=threads))
+    sim.relax(10)
+    f, _ = sim.box_field(0)
+    f[12, 12] = 1e3
+    sim.set_box_field(0, f)
+    with pytest.raises(rustdrops.BlowupError) as ei:
+        sim.advance(1)
+    msg = str(ei.value)
+    assert "droplet 0" in msg and "NaN" not in msg and "inf" not in msg, msg
+    v = float(msg.split("phi = ")[1].split()[0])
+    assert math.isfinite(v) and abs(v) >= 50.0
+
+
 def test_check_interval_is_configurable() -> None:
     """check_every = 10: a NaN planted at t = 0 is reported at the first check, t = 10."""
     sim = Simulation(small(centers=[(20.0, 20.0)], check_every=10))

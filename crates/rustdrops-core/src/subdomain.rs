@@ -268,42 +268,44 @@ impl Subdomain {
     pub(crate) fn recentre_moments_impl(&self, g: &Geom) -> Moments {
         let s = g.stride();
         let w = g.w;
-        // per column: sum phi, sum w, sum w y, count of runaway sites |phi| >= 25 phi0
-        let mut acc = vec![0.0f64; 4 * w];
+        // per column: a poisoned sum of phi (a runaway site |phi| >= 25 phi0 adds infinity, a
+        // NaN propagates: the total is finite iff the box is healthy), sum w, sum w y. Each
+        // column array costs about 130 ns per 32 x 32 box (loads and stores), so the health
+        // check shares one
+        let mut acc = vec![0.0f64; 3 * w];
         let (cm0, rest) = acc.split_at_mut(w);
-        let (cws, rest) = rest.split_at_mut(w);
-        let (cwy, cnbad) = rest.split_at_mut(w);
+        let (cws, cwy) = rest.split_at_mut(w);
         for r in 0..g.h {
             let yc = r as f64 + 0.5;
             let row = &self.phi[(r + PAD) * s + PAD..][..w];
-            let (cm0, cws, cwy, cnbad) =
-                (&mut cm0[..w], &mut cws[..w], &mut cwy[..w], &mut cnbad[..w]);
+            let (cm0, cws, cwy) = (&mut cm0[..w], &mut cws[..w], &mut cwy[..w]);
             for c in 0..w {
                 let p = row[c];
                 // compare-and-select forms (not f64::max, whose NaN rules cost a blend); a NaN
                 // is caught through the sum of phi below
                 let d = p - PHI_BODY;
                 let wt = if d > 0.0 { d } else { 0.0 };
-                cm0[c] += p;
+                cm0[c] += if p.abs() >= 25.0 * PHI0 {
+                    f64::INFINITY
+                } else {
+                    p
+                };
                 cws[c] += wt;
                 cwy[c] += wt * yc;
-                // a count, not a running max: a max-update compiled to a masked store
-                cnbad[c] += if p.abs() >= 25.0 * PHI0 { 1.0 } else { 0.0 };
             }
         }
         let mut m = Moments::default();
-        let (mut m0, mut nbad) = (0.0, 0.0f64);
+        let mut m0 = 0.0;
         let mut xc = 0.5;
         for c in 0..w {
             m0 += cm0[c];
             m.wsum += cws[c];
             m.wx += cws[c] * xc;
             m.wy += cwy[c];
-            nbad += cnbad[c];
             xc += 1.0;
         }
-        // a NaN makes m0 NaN, an infinity makes it non-finite or NaN
-        if !(m0.is_finite() && nbad == 0.0) {
+        // a NaN makes m0 NaN, an infinity or a runaway site makes it non-finite
+        if !m0.is_finite() {
             let bad = (0..g.h)
                 .map(|r| (r, &self.phi[(r + PAD) * s + PAD..][..w]))
                 .find(|(_, row)| row.iter().any(|p| p.is_nan() || p.abs() >= 25.0 * PHI0))
