@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rustdrops
+from rustdrops import Config
 from rustdrops.bench import NumpyCH, run_bench, stability_report
 from rustdrops.cli import main
 
@@ -111,3 +112,37 @@ def test_load_fields_restarts_under_other_numerics() -> None:
         assert np.array_equal(a.box_field(i)[0], b.box_field(i)[0])
     with pytest.raises(rustdrops.errors.CheckpointError):
         b.load_state(a.state_bytes())
+
+
+# ---------------------------------------------------------------- subdomain size from deformation
+def test_auto_l_sub_grows_with_pe_d_and_keeps_the_default_scene() -> None:
+    from rustdrops.config import auto_l_sub
+
+    assert Config().L_sub_ == 32  # default scene, Pe*d = 1
+    assert Config(d=0.1, Pe=128.0).L_sub_ == 36  # Pe*d = 12.8: a 32 box let a droplet escape
+    grid = [0.0, 0.1, 0.4, 1.0, 1.6, 3.0, 4.0, 6.4, 10.0, 12.8, 25.6, 100.0]
+    sizes = [auto_l_sub(8.0, 2.0, p) for p in grid]
+    assert sizes == sorted(sizes) and all(s % 2 == 0 for s in sizes)
+    for R, xi in [(4.0, 1.0), (8.0, 4.0), (16.0, 2.0)]:
+        for p in grid:
+            assert auto_l_sub(R, xi, p) >= 2 * R + 8 * xi
+    assert Config(d=0.1, Pe=128.0, L_sub=32).L_sub_ == 32  # an explicit value wins
+
+
+def test_auto_l_sub_covers_the_measured_deformation() -> None:
+    """Every run of benchmarks/deformation.py: the auto box holds the measured largest
+    half-width of the phi >= phi0/4 region plus the recentring offset (2 sites) and one site to
+    the box edge."""
+    import csv
+
+    from rustdrops.config import auto_l_sub
+
+    res = Path(__file__).resolve().parent.parent / "benchmarks" / "results"
+    rows = []
+    for name in ("deformation.csv", "deformation_long.csv"):
+        with open(res / name) as fh:
+            rows += list(csv.DictReader(fh))
+    assert len(rows) >= 16
+    for r in rows:
+        ped, ext = float(r["Ped"]), float(r["sheared_max"])
+        assert auto_l_sub(8.0, 2.0, ped) / 2 >= ext + 3.0, r

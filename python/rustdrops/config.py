@@ -24,10 +24,40 @@ ADVECTIONS = ("central2", "central4")
 INTEGRATORS = ("euler", "imex", "imex2", "etd1", "etdrk2")
 
 
-def auto_l_sub(R: float, xi: float) -> int:
-    """Default subdomain side: the droplet diameter plus a margin of 4 xi on each side for the
-    interface tail and deformation, rounded up to an even number (32 for R = 8, xi = 2)."""
-    n = math.ceil(2 * R + 8 * xi)
+# Measured deformation of droplets in the dense scene (benchmarks/deformation.py; L = 128,
+# packing 0.67, R = 8, xi = 2, boxes of 48, one seed; results/deformation*.csv): the largest
+# half-width of the phi >= phi0/4 region about a droplet's centroid, minus its relaxed value,
+# divided by R, at Pe*d = 0.4, 1.6 (2000 time units of flow), 6.4, 12.8 (25000 units), the
+# maximum over d = 0.1, 0.5, 1.0.
+_PED = (0.4, 1.6, 6.4, 12.8)
+_GROWTH = (0.09, 0.09, 0.38, 0.42)
+
+
+def deformation_growth(Ped: float) -> float:
+    """Relative growth of a droplet's half-width in shear at Pe*d (measured table, linear in
+    log2(Pe*d) between its points, extended beyond 12.8 with the slope of the last doubling)."""
+    if Ped <= _PED[0]:
+        return _GROWTH[0]
+    lx = [math.log2(p) for p in _PED]
+    x = math.log2(Ped)
+    for k in range(len(_PED) - 1):
+        if x <= lx[k + 1]:
+            f = (x - lx[k]) / (lx[k + 1] - lx[k])
+            return _GROWTH[k] + f * (_GROWTH[k + 1] - _GROWTH[k])
+    slope = (_GROWTH[-1] - _GROWTH[-2]) / (lx[-1] - lx[-2])
+    return _GROWTH[-1] + slope * (x - lx[-1])
+
+
+def auto_l_sub(R: float, xi: float, Ped: float = 0.0) -> int:
+    """Default subdomain side: the larger of (a) the droplet diameter plus a margin of 4 xi on
+    each side for the interface tail (2R + 8 xi: 32 for R = 8, xi = 2), and (b) twice the
+    sheared half-width R + xi + R g(Pe*d) (g = ``deformation_growth``) plus 4 sites on each
+    side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
+    rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
+    (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1)."""
+    tail = 2 * R + 8 * xi
+    sheared = 2 * (R + xi + R * deformation_growth(Ped)) + 8
+    n = math.ceil(max(tail, sheared) - 1e-9)
     return n + (n % 2)
 
 
@@ -36,7 +66,7 @@ class Config:
     """All parameters of one run. Keys follow the paper's symbols.
 
     ``None`` means "derive it": ``Lx = L``, ``dt`` from Table S1 (or the largest stable power of
-    two for an untabulated ``d``), ``L_sub`` from ``auto_l_sub(R, xi)``. ``target_error``
+    two for an untabulated ``d``), ``L_sub`` from ``auto_l_sub(R, xi, Pe * d)``. ``target_error``
     (instead of ``dt``) makes ``run`` choose dt on the relaxed scene so that the estimated
     relative time error of <V_par> is at most this (``rustdrops.timestep``).
     """
@@ -264,7 +294,9 @@ class Config:
 
     @property
     def L_sub_(self) -> int:
-        return auto_l_sub(self.R, self.xi) if self.L_sub is None else self.L_sub
+        if self.L_sub is not None:
+            return self.L_sub
+        return auto_l_sub(self.R, self.xi, self.Pe * self.d)
 
     @property
     def n_droplets(self) -> int:
