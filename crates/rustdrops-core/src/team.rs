@@ -4,7 +4,8 @@
 //! preferred worker: the row slab of the channel it lies in, so that a box's arrays and the h
 //! rows it reads stay in one core's cache from step to step. A worker takes its own items
 //! first, then any left in the other workers' queues, so a worker that the OS has preempted
-//! (another process on its core) delays nobody: the others finish the phase without it. The
+//! (another process on its core) delays the others only by the one item it may hold: they
+//! finish the rest of the phase without it. The
 //! worker that completes a phase's last item runs the serial part and opens the next phase.
 //!
 //! Why not one rayon parallel loop per phase: on this project's 2-core machine each fork-join
