@@ -33,6 +33,9 @@ from .simulation import Simulation
 # other droplets' fields are frozen over a step: docs/performance.md section 6)
 ORDER = {"euler": 1, "imex": 1, "imex2": 2, "etd1": 1, "etdrk2": 2}
 COURANT = 0.1  # vmax dt limit of the advection (engine)
+# the bounds are for the worst lattice mode with one overlapping neighbour; keep 10 % for sites
+# where several overlap (a triple junction raises the overlap stiffness)
+SAFETY = 0.9
 DT_FLOOR = 2.0**-12
 
 
@@ -70,12 +73,12 @@ class DtChoice:
 
 
 def dt_max(cfg: Config) -> tuple[float, str]:
-    """The largest power-of-two step the integrator allows on this config, and the limit that
-    set it ("stability" for the explicit bound, "courant" for vmax dt <= 0.1)."""
+    """The largest power-of-two step at most 0.9 of the integrator's stability bound and within
+    the Courant limit vmax dt <= 0.1, and which of the two set it ("stability", "courant")."""
     lim, what = math.inf, "courant"
     bound = cfg.derived.get("dt_bound_integrator", cfg.derived["dt_bound"])
     if math.isfinite(bound):
-        lim, what = bound, "stability"
+        lim, what = SAFETY * bound, "stability"
     vmax = cfg.vmax
     if vmax > 0 and COURANT / vmax < lim:
         lim, what = COURANT / vmax, "courant"
