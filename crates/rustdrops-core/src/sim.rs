@@ -501,11 +501,10 @@ impl Simulation {
                 Ok(false) => {}
             }
         };
-        self.pool.broadcast(|ctx| {
-            let w = ctx.index();
-            if w >= t {
-                return;
-            }
+        // a worker that panics sets `abort`, so that the others stop waiting for a phase it
+        // would never complete; the panic then reaches the caller (rayon re-raises it)
+        let abort = AtomicBool::new(false);
+        let worker = |w: usize| {
             let mut e = 0u32;
             for s in 0..n {
                 let counter = base + s + 1;
@@ -565,12 +564,25 @@ impl Simulation {
                         queues.iter().for_each(|q| q.0.open(e + 1));
                         epoch.store(e + 1, Ordering::Release);
                     }
-                    wait_for(&epoch, e + 1);
+                    if !wait_for(&epoch, e + 1, &abort) {
+                        return;
+                    }
                     e += 1;
                 }
                 if stop.load(Ordering::Acquire) {
                     break;
                 }
+            }
+        };
+        self.pool.broadcast(|ctx| {
+            let w = ctx.index();
+            if w >= t {
+                return;
+            }
+            let work = || worker(w);
+            if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+                abort.store(true, Ordering::Release);
+                std::panic::resume_unwind(p);
             }
         });
         self.boxes = cells

@@ -14,7 +14,7 @@
 //! never changes a result: every h sum runs over the boxes in index order, each box is advanced
 //! from the same inputs, so the bytes are the same on any number of threads.
 
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
 use crate::subdomain::{Geom, Subdomain};
 
@@ -55,9 +55,13 @@ impl Queue {
 /// Wait until `epoch` reaches `target`: spin briefly (a phase lasts tens of microseconds, less
 /// than a futex wake-up), then yield the core (it may be needed by the worker we wait for, or
 /// by someone else's process).
-pub(crate) fn wait_for(epoch: &AtomicU32, target: u32) {
+/// Returns false (at once) if `abort` is set: a worker panicked and will never open a phase.
+pub(crate) fn wait_for(epoch: &AtomicU32, target: u32, abort: &AtomicBool) -> bool {
     let mut spins = 0u32;
     while epoch.load(Ordering::Acquire) < target {
+        if abort.load(Ordering::Acquire) {
+            return false;
+        }
         if spins < 200 {
             std::hint::spin_loop();
             spins += 1;
@@ -65,6 +69,7 @@ pub(crate) fn wait_for(epoch: &AtomicU32, target: u32) {
             std::thread::yield_now();
         }
     }
+    true
 }
 
 /// Who prefers what in a multi-threaded step.
@@ -182,6 +187,15 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn wait_returns_on_the_epoch_or_on_abort() {
+        let (e, abort) = (AtomicU32::new(3), AtomicBool::new(false));
+        assert!(wait_for(&e, 3, &abort));
+        abort.store(true, Ordering::Release);
+        // epoch 4 never comes: the abort flag ends the wait
+        assert!(!wait_for(&e, 4, &abort));
     }
 
     #[test]
