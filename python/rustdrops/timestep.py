@@ -19,7 +19,6 @@ import json
 import math
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -172,6 +171,3 @@ def selection_metadata(choice: DtChoice | None) -> dict[bytes, bytes]:
         lv.pop("wall_s")
     return {b"rustdrops.dt_selection": json.dumps(d).encode()}
 
-
-def as_dict(choice: DtChoice) -> dict[str, Any]:
-    return asdict(choice)

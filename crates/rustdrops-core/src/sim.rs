@@ -8,7 +8,7 @@ use crate::kernel::{self, Coeffs, HRows};
 use crate::params::{Params, PHI0};
 use crate::rng::Rng;
 use crate::subdomain::{Geom, Moments, Subdomain};
-use crate::team::{row_offsets, wait_for, Layout, Queue, Slot};
+use crate::team::{wait_for, Layout, Queue, Slot};
 
 /// Rows of h built per pass over the boxes (16 rows of a 128-wide channel are 16 KB, within
 /// L1 with the box rows streaming through); does not change any sum's order.
@@ -451,7 +451,7 @@ impl Simulation {
         let base = if flow { self.step } else { self.relax_steps };
         let flow_step = self.step;
         let plan = |oy: &[i64]| Layout::new(oy, self.threads, &geo, H_BAND_ROWS);
-        let lay0 = plan(&row_offsets(self.boxes.iter()));
+        let lay0 = plan(&self.boxes.iter().map(|b| b.oy).collect::<Vec<_>>());
         let t = lay0.workers();
         let nbands = geo.l.div_ceil(H_BAND_ROWS);
         let hbands: Vec<Slot<RwLock<Vec<f64>>>> = (0..nbands)

@@ -340,18 +340,11 @@ impl Subdomain {
             }
         }
         let (top, bottom) = (self.oy != 0, self.oy as usize + g.h != g.l);
-        if top || bottom {
-            // element-wise over the row (vectorises), then one short reduction
-            let mut m = vec![0.0f64; w];
-            for (flag, r) in [(top, 0), (bottom, g.h - 1)] {
-                if flag {
-                    for (a, &b) in m.iter_mut().zip(row(r)) {
-                        *a = sel(*a, b);
-                    }
+        for (flag, r) in [(top, 0), (bottom, g.h - 1)] {
+            if flag {
+                for (k, &v) in row(r).iter().enumerate() {
+                    e[k % 4] = sel(e[k % 4], v);
                 }
-            }
-            for (k, &v) in m.iter().enumerate() {
-                e[k % 4] = sel(e[k % 4], v);
             }
         }
         sel(sel(e[0], e[1]), sel(e[2], e[3]))

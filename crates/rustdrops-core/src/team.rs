@@ -16,7 +16,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 
-use crate::subdomain::{Geom, Subdomain};
+use crate::subdomain::Geom;
 
 /// A queue of `len` items for one phase, tagged with the phase's epoch: a claim succeeds only
 /// while the queue belongs to the claimer's phase, so a worker that slept through a phase can
@@ -141,11 +141,6 @@ impl Layout {
 /// a line (SPR adjacent-line prefetch pairs lines).
 #[repr(align(128))]
 pub(crate) struct Slot<T>(pub T);
-
-/// The boxes' row offsets, for `Layout::new`.
-pub(crate) fn row_offsets<'a>(boxes: impl Iterator<Item = &'a Subdomain>) -> Vec<i64> {
-    boxes.map(|b| b.oy).collect()
-}
 
 #[cfg(test)]
 mod tests {
