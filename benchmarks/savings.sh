@@ -2,7 +2,9 @@
 # What each optimisation bought: the engine bench (crates/rustdrops-core/benches/engine.rs, public
 # API only) built against the original engine (commit 7d47185), against this tree before the
 # moments fusion etc. (first landing, 65abb61), and against this tree, plus this tree with the AVX2 path and the lone-box
-# skip turned off by environment variables; ROUNDS interleaved rounds per variant, 1 thread.
+# skip turned off by environment variables (RUSTDROPS_NO_AVX2 / RUSTDROPS_NO_ALONE: they exist up to
+# commit e8bc1f5 only, so NEW_BIN must be built from that tree to reproduce those two rows);
+# ROUNDS interleaved rounds per variant, 1 thread.
 #   usage: benchmarks/savings.sh OLD_BIN PREFUSE_BIN NEW_BIN [ROUNDS]  > benchmarks/results/savings.txt
 set -u
 OLD=$1; PRE=$2; NEW=$3; ROUNDS=${4:-5}

@@ -15,9 +15,12 @@
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use rustdrops_core::fields::{h_band, HRows};
+use rustdrops_core::flow::FlowView;
+use rustdrops_core::integrate::{self, Coeffs};
 use rustdrops_core::params::{AreaConstraint, Dynamics, Params, Stencil};
 use rustdrops_core::refkernel::reference_seconds;
-use rustdrops_core::{kernel, InitSpec, Simulation};
+use rustdrops_core::{InitSpec, Simulation};
 
 fn dense() -> InitSpec {
     InitSpec {
@@ -49,16 +52,16 @@ fn boxes(c: &mut Criterion) {
     ] {
         let sim = relaxed(p, 1);
         let geo = sim.geom;
-        let k = kernel::Coeffs::new(p);
+        let k = Coeffs::new(p);
         let vrow: Vec<f64> = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
         let hv = vec![0.1; p.l * p.lx];
         let bands = [hv.as_slice()];
-        let h = kernel::HRows::new(&bands, p.l, p.lx);
+        let h = HRows::new(&bands, p.l, p.lx);
         g.throughput(Throughput::Elements((geo.w * geo.h) as u64));
         g.bench_function(format!("advance_{name}"), |b| {
             b.iter_batched_ref(
                 || sim.boxes[0].clone(),
-                |bx| kernel::advance(bx, &geo, &k, &vrow, &h),
+                |bx| integrate::advance(bx, &geo, &k, &FlowView::Rows(&vrow), &h),
                 BatchSize::SmallInput,
             )
         });
@@ -83,7 +86,7 @@ fn h_field(c: &mut Criterion) {
     g.bench_function("L128", |b| {
         b.iter(|| {
             for (bi, chunk) in h.chunks_mut(16 * p.lx).enumerate() {
-                kernel::h_band(chunk, 16 * bi, &refs, &geo);
+                h_band(chunk, 16 * bi, &refs, &geo);
             }
             std::hint::black_box(&h);
         })

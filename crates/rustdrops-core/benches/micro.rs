@@ -6,8 +6,11 @@
 
 use std::time::Instant;
 
+use rustdrops_core::fields::HRows;
+use rustdrops_core::flow::FlowView;
+use rustdrops_core::integrate::{self, Coeffs};
 use rustdrops_core::params::Params;
-use rustdrops_core::{kernel, InitSpec, Simulation};
+use rustdrops_core::{InitSpec, Simulation};
 
 fn main() {
     let p = Params::table_s1(128);
@@ -20,11 +23,11 @@ fn main() {
     let mut sim = Simulation::new(p.clone(), &init, 1).unwrap();
     sim.relax(5.0).unwrap();
     let geo = sim.geom;
-    let k = kernel::Coeffs::new(&p);
+    let k = Coeffs::new(&p);
     let vrow: Vec<f64> = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
     let hv = vec![0.1; p.l * p.lx];
     let bands = [hv.as_slice()];
-    let h = kernel::HRows::new(&bands, p.l, p.lx);
+    let h = HRows::new(&bands, p.l, p.lx);
     let mut b = sim.boxes[0].clone();
     let reps = 2000;
     let time = |f: &mut dyn FnMut()| {
@@ -40,7 +43,7 @@ fn main() {
         v.sort_by(|a, b| a.partial_cmp(b).unwrap());
         v[4]
     };
-    let adv = time(&mut || kernel::advance(&mut b, &geo, &k, &vrow, &h));
+    let adv = time(&mut || integrate::advance(&mut b, &geo, &k, &FlowView::Rows(&vrow), &h));
     let b2 = sim.boxes[0].clone();
     let rm = time(&mut || {
         std::hint::black_box(b2.recentre_moments(&geo));

@@ -2,20 +2,29 @@
 //! channel (Cahn–Hilliard or Allen–Cahn dynamics of one phase field per droplet, each on its own
 //! co-moving subdomain, advected by a Poiseuille flow, repelling by overlap).
 //!
-//! Modules: `params` (the paper's parameters and their checks), `subdomain` (one droplet's box,
-//! boundary conditions, recentring, moments), `kernel` (chemical potential, dynamics, explicit
-//! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
+//! Layers, bottom up (docs/architecture.md): `params` (the paper's parameters and their checks),
+//! `subdomain` (one droplet's box: storage, edge conditions, recentring, moments), `stencil`
+//! (Laplacians, flux-form advection), `terms` (the free-energy terms), `spectral` (box
+//! transforms), `fields` (shared fields gathered from all boxes: h), `flow` (flow-field
+//! providers), `integrate` (the integrators of one box), `sim` (the simulation: the step as
+//! phases on a team of workers, sampling, checkpoints).
 
 pub mod error;
-pub mod etd;
-pub mod imex;
-pub mod kernel;
+pub mod fields;
+pub mod flow;
+pub mod integrate;
 pub mod params;
+/// The tight reference kernel that benchmarks measure the engine against (not part of the
+/// simulation; feature `reference-kernel`, which the Python binding enables for `rustdrops bench`).
+#[cfg(feature = "reference-kernel")]
 pub mod refkernel;
 pub mod rng;
 pub mod sim;
+pub mod spectral;
+pub mod stencil;
 pub mod subdomain;
 mod team;
+pub mod terms;
 
 pub use error::{Error, Result};
 pub use params::{

@@ -26,7 +26,7 @@ struct RefBox {
 /// One step of one box, with the same AVX2 dispatch as the engine's kernel (fair comparison).
 fn ref_step(b: &mut RefBox, w: usize, hh: usize, vy: &[f64]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::kernel::use_avx2() {
+    if crate::integrate::use_avx2() {
         // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
         unsafe { ref_step_avx2(b, w, hh, vy) };
         return;
@@ -130,9 +130,44 @@ pub fn reference_seconds(n: usize, w: usize, h: usize, steps: usize, threads: us
 mod tests {
     use super::*;
 
+    fn uniform_box(w: usize, h: usize, p: f64) -> RefBox {
+        let len = (w + 4) * (h + 4);
+        RefBox {
+            phi: vec![p; len],
+            next: vec![p; len],
+            mu: vec![0.0; len],
+            h: vec![p * p; len],
+        }
+    }
+
     #[test]
-    fn reference_kernel_runs_and_stays_finite() {
-        let t = reference_seconds(3, 16, 16, 5, 1);
-        assert!(t >= 0.0);
+    fn reference_kernel_keeps_a_uniform_state_and_moves_a_disc() {
+        let (w, h) = (16, 12);
+        let still = vec![0.0; h];
+        // uniform phi, no flow: lap phi = 0 and mu is uniform, so lap mu = 0 exactly
+        let mut b = uniform_box(w, h, 0.7);
+        for _ in 0..5 {
+            ref_step(&mut b, w, h, &still);
+        }
+        assert!(b.phi.iter().all(|&p| p == 0.7));
+        // a disc relaxes: the interior changes and stays finite and bounded
+        let mut b = uniform_box(w, h, 0.0);
+        let s = w + 4;
+        for r in 0..h + 4 {
+            for c in 0..s {
+                let (x, y) = (c as f64 - s as f64 / 2.0, r as f64 - (h + 4) as f64 / 2.0);
+                if x * x + y * y < 16.0 {
+                    b.phi[r * s + c] = PHI0;
+                }
+            }
+        }
+        let start = b.phi.clone();
+        let flow: Vec<f64> = (0..h).map(|r| 1e-3 * r as f64).collect();
+        for _ in 0..5 {
+            ref_step(&mut b, w, h, &flow);
+        }
+        assert!(b.phi != start);
+        assert!(b.phi.iter().all(|p| p.is_finite() && p.abs() < 2.0 * PHI0));
+        assert!(reference_seconds(3, 16, 16, 5, 1) > 0.0);
     }
 }

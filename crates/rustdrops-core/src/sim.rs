@@ -4,7 +4,9 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::kernel::{self, Coeffs, HRows};
+use crate::fields::{self, HRows};
+use crate::flow::{FlowProvider, FlowView, Imposed};
+use crate::integrate::{self, Coeffs};
 use crate::params::{Params, PHI0};
 use crate::rng::Rng;
 use crate::subdomain::{Geom, Moments, Subdomain};
@@ -13,6 +15,28 @@ use crate::team::{wait_for, Layout, Queue, Slot};
 /// Rows of h built per pass over the boxes (16 rows of a 128-wide channel are 16 KB, within
 /// L1 with the box rows streaming through); does not change any sum's order.
 const H_BAND_ROWS: usize = 16;
+
+/// One phase of a time step. Parallel phases are split into items that the workers claim;
+/// serial phases run on the worker that completes the phase before them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Gather the shared field h = sum phi^2 (parallel over row bands).
+    GatherH,
+    /// The flow provider's global solve from the droplets' state (serial; only for providers
+    /// that need one).
+    FlowSolve,
+    /// Advance every box by one step (parallel over boxes); on check steps also the
+    /// recentring moments.
+    Boxes,
+    /// Health checks and recentring (serial; on check steps only).
+    Check,
+}
+
+impl Phase {
+    pub fn is_serial(self) -> bool {
+        matches!(self, Phase::FlowSolve | Phase::Check)
+    }
+}
 
 /// How droplets are placed before relaxation.
 #[derive(Debug, Clone)]
@@ -82,9 +106,7 @@ pub struct Simulation {
     pub params: Params,
     pub geom: Geom,
     pub boxes: Vec<Subdomain>,
-    h: Vec<f64>,
-    vrow: Vec<f64>,
-    zero_vrow: Vec<f64>,
+    flow: Box<dyn FlowProvider>,
     coeffs: Coeffs,
     /// steps since the flow was switched on
     pub step: u64,
@@ -301,12 +323,10 @@ impl Simulation {
             b.frozen = init.frozen.contains(&i);
             boxes.push(b);
         }
-        let vrow = (0..params.l).map(|r| params.vx(r as f64 + 0.5)).collect();
+        let flow: Box<dyn FlowProvider> = Box::new(Imposed::new(&params));
         let coeffs = Coeffs::new(&params);
         Ok(Simulation {
-            h: vec![0.0; params.l * params.lx],
-            zero_vrow: vec![0.0; params.l],
-            vrow,
+            flow,
             coeffs,
             geom,
             boxes,
@@ -349,9 +369,31 @@ impl Simulation {
         let mut p = self.params.clone();
         p.pe = pe;
         p.validate()?;
-        self.vrow = (0..p.l).map(|r| p.vx(r as f64 + 0.5)).collect();
+        self.flow.set_params(&p)?;
         self.params = p;
         Ok(())
+    }
+
+    /// Replace the flow-field provider (default: the imposed Poiseuille flow of the paper).
+    pub fn set_flow(&mut self, flow: Box<dyn FlowProvider>) -> Result<()> {
+        if matches!(flow.view(true), FlowView::Faces { .. })
+            && self.params.advection == crate::params::Advection::Central4
+        {
+            return Err(Error::config(
+                "advection",
+                format!(
+                    "\"central4\" needs a row-uniform flow; flow {:?} gives face velocities (use \"central2\")",
+                    flow.name()
+                ),
+            ));
+        }
+        self.flow = flow;
+        Ok(())
+    }
+
+    /// The flow-field provider.
+    pub fn flow(&self) -> &dyn FlowProvider {
+        self.flow.as_ref()
     }
 
     /// Refresh the `alone` flags if any box moved since they were computed.
@@ -368,38 +410,6 @@ impl Simulation {
         }
     }
 
-    /// One step of every droplet on the calling thread. With `moments`, also returns the
-    /// recentring moments of the new fields, computed while each box is still in cache.
-    fn step_once(&mut self, flow: bool, moments: bool) -> Option<Vec<Moments>> {
-        self.refresh_alone();
-        let geo = self.geom;
-        {
-            // bands of rows small enough that a band of h stays in L1 while the boxes add to it
-            let refs: Vec<&Subdomain> = self.boxes.iter().collect();
-            let band = H_BAND_ROWS * geo.lx;
-            for (bi, chunk) in self.h.chunks_mut(band).enumerate() {
-                kernel::h_band(chunk, bi * H_BAND_ROWS, &refs, &geo);
-            }
-        }
-        let k = &self.coeffs;
-        let bands = [self.h.as_slice()];
-        let h = HRows::new(&bands, geo.l, geo.lx);
-        let vrow = if flow { &self.vrow } else { &self.zero_vrow };
-        if moments {
-            Some(
-                self.boxes
-                    .iter_mut()
-                    .map(|b| kernel::advance_with_moments(b, &geo, k, vrow, &h))
-                    .collect(),
-            )
-        } else {
-            for b in self.boxes.iter_mut().filter(|b| !b.frozen) {
-                kernel::advance(b, &geo, k, vrow, &h);
-            }
-            None
-        }
-    }
-
     /// Moments of all droplets (parallel).
     pub fn moments(&self) -> Vec<Moments> {
         let geo = self.geom;
@@ -407,48 +417,34 @@ impl Simulation {
             .install(|| self.boxes.par_iter().map(|b| b.moments(&geo)).collect())
     }
 
-    /// Health checks and recentring from fresh moments.
-    fn check_and_recentre(&mut self, ms: Vec<Moments>) -> Result<()> {
-        let (t, step) = (self.time(), self.step);
-        let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
-        recentre(&mut refs, &ms, &self.geom, &self.params, t, step).map(|_| ())
+    /// The phases of one step, in order (see [`Phase`]).
+    pub fn phases(&self) -> Vec<Phase> {
+        let mut ph = vec![Phase::GatherH];
+        if self.flow.needs_solve() {
+            ph.push(Phase::FlowSolve);
+        }
+        ph.push(Phase::Boxes);
+        ph.push(Phase::Check);
+        ph
     }
 
-    fn advance_steps(&mut self, n: u64, flow: bool) -> Result<()> {
+    /// `n` steps, with the flow on or off, as the list of [`Simulation::phases`] on a team of
+    /// workers (see `team.rs`): the parallel phases are claimable items (bands of h, boxes) with
+    /// preferred owners; a serial phase runs on the worker that completes the phase before it,
+    /// then the next parallel phase opens. One worker runs the same code on the calling thread.
+    fn advance_steps(&mut self, n: u64, on: bool) -> Result<()> {
+        use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
+        use std::sync::{Mutex, RwLock};
         if n == 0 {
             return Ok(());
         }
-        if self.threads > 1 && self.boxes.len() > 1 {
-            return self.advance_team(n, flow);
-        }
-        let per = self.params.steps_per_unit() * self.check_every;
-        for _ in 0..n {
-            let counter = 1 + if flow { self.step } else { self.relax_steps };
-            let ms = self.step_once(flow, counter % per == 0);
-            if flow {
-                self.step = counter;
-            } else {
-                self.relax_steps = counter;
-            }
-            if let Some(ms) = ms {
-                self.check_and_recentre(ms)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// `advance_steps` on a team of `threads` workers (see `team.rs`): per step, the bands of
-    /// h, then the boxes, as claimable items; on a check step whoever finishes the last box
-    /// runs the health checks and recentring and re-plans the layout if a box moved.
-    fn advance_team(&mut self, n: u64, flow: bool) -> Result<()> {
-        use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
-        use std::sync::{Mutex, RwLock};
         self.refresh_alone();
+        let phases = self.phases();
         let geo = self.geom;
         let lx = geo.lx;
         let nb = self.boxes.len();
         let per = self.params.steps_per_unit() * self.check_every;
-        let base = if flow { self.step } else { self.relax_steps };
+        let base = if on { self.step } else { self.relax_steps };
         let flow_step = self.step;
         let plan = |oy: &[i64]| Layout::new(oy, self.threads, &geo, H_BAND_ROWS);
         let lay0 = plan(&self.boxes.iter().map(|b| b.oy).collect::<Vec<_>>());
@@ -475,31 +471,101 @@ impl Simulation {
         let stop = AtomicBool::new(false);
         let done = AtomicU64::new(n);
         let failed: Mutex<Option<Error>> = Mutex::new(None);
+        // `steps`: how many steps of the batch were completed
+        let fail = |steps: u64, e: Error| {
+            *failed.lock().unwrap() = Some(e);
+            done.store(steps, Ordering::Relaxed);
+            stop.store(true, Ordering::Release);
+        };
         let (k, params) = (&self.coeffs, &self.params);
-        let vrow = if flow { &self.vrow } else { &self.zero_vrow };
-        // health checks and recentring on all boxes (one thread, all other workers idle)
-        let serial = |s: u64, counter: u64| {
-            let ms: Vec<Moments> = moms.iter().map(|m| *m.0.lock().unwrap()).collect();
-            let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
-            let step = if flow { counter } else { flow_step };
-            let time = step as f64 * params.dt;
-            match recentre(&mut guards, &ms, &geo, params, time, step) {
-                Err(e) => {
-                    *failed.lock().unwrap() = Some(e);
-                    done.store(s + 1, Ordering::Relaxed);
-                    stop.store(true, Ordering::Release);
+        let flow = RwLock::new(&mut self.flow);
+        let read_h = || -> Vec<_> { hbands.iter().map(|b| b.0.read().unwrap()).collect() };
+        // a serial phase, on the worker that completed the phase before it
+        let serial = |ph: Phase, s: u64, counter: u64| match ph {
+            Phase::FlowSolve => {
+                let hg = read_h();
+                let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
+                let h = HRows::new(&hs, H_BAND_ROWS, lx);
+                let guards: Vec<_> = cells.iter().map(|c| c.0.read().unwrap()).collect();
+                let refs: Vec<&Subdomain> = guards.iter().map(|g| &**g).collect();
+                if let Err(e) = flow.write().unwrap().solve(&refs, &geo, &h, on) {
+                    fail(s, e);
                 }
-                Ok(true) => {
-                    let origins: Vec<(i64, i64)> = guards.iter().map(|b| (b.ox, b.oy)).collect();
-                    let alone = crate::subdomain::alone_flags(&origins, &geo);
-                    for (b, a) in guards.iter_mut().zip(alone) {
-                        b.alone = a;
-                    }
-                    let oy: Vec<i64> = origins.iter().map(|o| o.1).collect();
-                    *layout.write().unwrap() = plan(&oy);
-                }
-                Ok(false) => {}
             }
+            Phase::Check => {
+                let ms: Vec<Moments> = moms.iter().map(|m| *m.0.lock().unwrap()).collect();
+                let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
+                let step = if on { counter } else { flow_step };
+                let time = step as f64 * params.dt;
+                match recentre(&mut guards, &ms, &geo, params, time, step) {
+                    Err(e) => fail(s + 1, e),
+                    Ok(true) => {
+                        let origins: Vec<(i64, i64)> =
+                            guards.iter().map(|b| (b.ox, b.oy)).collect();
+                        let alone = crate::subdomain::alone_flags(&origins, &geo);
+                        for (b, a) in guards.iter_mut().zip(alone) {
+                            b.alone = a;
+                        }
+                        let oy: Vec<i64> = origins.iter().map(|o| o.1).collect();
+                        *layout.write().unwrap() = plan(&oy);
+                    }
+                    Ok(false) => {}
+                }
+            }
+            Phase::GatherH | Phase::Boxes => unreachable!("parallel phase"),
+        };
+        // one parallel phase's items, claimed from the worker's own queue first
+        let parallel = |ph: Phase, w: usize, e: u32, check: bool| -> bool {
+            let lay = layout.read().unwrap();
+            let (lists, total) = match ph {
+                Phase::GatherH => (&lay.bands, nbands),
+                _ => (&lay.owned, nb),
+            };
+            // h is read-only in the box phase: read every band once
+            let hg = if ph == Phase::Boxes {
+                read_h()
+            } else {
+                Vec::new()
+            };
+            let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
+            let h = HRows::new(&hs, H_BAND_ROWS, lx);
+            let fl = if ph == Phase::Boxes {
+                Some(flow.read().unwrap())
+            } else {
+                None
+            };
+            let view = fl.as_ref().map(|f| f.view(on));
+            let mut last = false;
+            for qi in (0..t).map(|j| (w + j) % t) {
+                while let Some(item) = queues[qi].0.claim(e, lists[qi].len()) {
+                    let i = lists[qi][item];
+                    match (ph, &view) {
+                        (Phase::GatherH, _) => {
+                            let mut band = hbands[i].0.write().unwrap();
+                            let guards: Vec<_> = lay.touching[i]
+                                .iter()
+                                .map(|&j| cells[j].0.read().unwrap())
+                                .collect();
+                            let refs: Vec<&Subdomain> = guards.iter().map(|g| &**g).collect();
+                            fields::h_band(&mut band, i * H_BAND_ROWS, &refs, &geo);
+                        }
+                        (_, Some(v)) => {
+                            let mut b = cells[i].0.write().unwrap();
+                            if check {
+                                let m = integrate::advance_with_moments(&mut b, &geo, k, v, &h);
+                                *moms[i].0.lock().unwrap() = m;
+                            } else if !b.frozen {
+                                integrate::advance(&mut b, &geo, k, v, &h);
+                            }
+                        }
+                        _ => unreachable!("box phase without a flow view"),
+                    }
+                    if finished.fetch_add(1, Ordering::AcqRel) + 1 == total {
+                        last = true;
+                    }
+                }
+            }
+            last
         };
         // a worker that panics sets `abort`, so that the others stop waiting for a phase it
         // would never complete; the panic then reaches the caller (rayon re-raises it)
@@ -509,89 +575,61 @@ impl Simulation {
             for s in 0..n {
                 let counter = base + s + 1;
                 let check = counter % per == 0;
-                for phase in 0..2 {
-                    let mut last = false;
-                    {
-                        let lay = layout.read().unwrap();
-                        let (lists, total) = if phase == 0 {
-                            (&lay.bands, nbands)
-                        } else {
-                            (&lay.owned, nb)
-                        };
-                        // h is read-only in the box phase: read every band once
-                        let hg: Vec<_> = if phase == 1 {
-                            hbands.iter().map(|b| b.0.read().unwrap()).collect()
-                        } else {
-                            Vec::new()
-                        };
-                        let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
-                        let h = HRows::new(&hs, H_BAND_ROWS, lx);
-                        // own queue first, then help the others
-                        for qi in (0..t).map(|j| (w + j) % t) {
-                            while let Some(item) = queues[qi].0.claim(e, lists[qi].len()) {
-                                let i = lists[qi][item];
-                                if phase == 0 {
-                                    let mut band = hbands[i].0.write().unwrap();
-                                    let guards: Vec<_> = lay.touching[i]
-                                        .iter()
-                                        .map(|&j| cells[j].0.read().unwrap())
-                                        .collect();
-                                    let refs: Vec<&Subdomain> =
-                                        guards.iter().map(|g| &**g).collect();
-                                    kernel::h_band(&mut band, i * H_BAND_ROWS, &refs, &geo);
-                                } else {
-                                    let mut b = cells[i].0.write().unwrap();
-                                    if check {
-                                        let m =
-                                            kernel::advance_with_moments(&mut b, &geo, k, vrow, &h);
-                                        *moms[i].0.lock().unwrap() = m;
-                                    } else if !b.frozen {
-                                        kernel::advance(&mut b, &geo, k, vrow, &h);
-                                    }
-                                }
-                                if finished.fetch_add(1, Ordering::AcqRel) + 1 == total {
-                                    last = true;
-                                }
+                let mut pi = 0;
+                while pi < phases.len() {
+                    let ph = phases[pi];
+                    if parallel(ph, w, e, check) {
+                        // this worker completed the phase: the serial phases after it, then
+                        // open the next parallel one
+                        while let Some(&sp) = phases.get(pi + 1).filter(|p| p.is_serial()) {
+                            if sp != Phase::Check || check {
+                                serial(sp, s, counter);
                             }
-                        }
-                    }
-                    if last {
-                        // this worker completed the phase: serial part, then open the next
-                        if phase == 1 && check {
-                            serial(s, counter);
+                            pi += 1;
                         }
                         finished.store(0, Ordering::Relaxed);
                         queues.iter().for_each(|q| q.0.open(e + 1));
                         epoch.store(e + 1, Ordering::Release);
+                    } else {
+                        while phases.get(pi + 1).is_some_and(|p| p.is_serial()) {
+                            pi += 1;
+                        }
                     }
                     if !wait_for(&epoch, e + 1, &abort) {
                         return;
                     }
                     e += 1;
-                }
-                if stop.load(Ordering::Acquire) {
-                    break;
+                    pi += 1;
+                    // a failed serial phase ends the batch at this step
+                    if stop.load(Ordering::Acquire) {
+                        return;
+                    }
                 }
             }
         };
-        self.pool.broadcast(|ctx| {
-            let w = ctx.index();
-            if w >= t {
-                return;
-            }
-            let work = || worker(w);
-            if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        let run = |w: usize| {
+            if let Err(p) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| worker(w))) {
                 abort.store(true, Ordering::Release);
                 std::panic::resume_unwind(p);
             }
-        });
+        };
+        if t == 1 {
+            worker(0);
+        } else {
+            self.pool.broadcast(|ctx| {
+                if ctx.index() < t {
+                    run(ctx.index());
+                }
+            });
+        }
+        drop(flow);
         self.boxes = cells
             .into_iter()
             .map(|c| c.0.into_inner().unwrap())
             .collect();
         self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
         let done = done.load(Ordering::Relaxed);
-        if flow {
+        if on {
             self.step = base + done;
         } else {
             self.relax_steps = base + done;

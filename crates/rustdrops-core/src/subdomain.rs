@@ -160,12 +160,7 @@ pub(crate) fn mark_alone(boxes: &mut [Subdomain], g: &Geom) {
 
 /// For boxes at origins (ox, oy): whether no other box intersects each one.
 pub(crate) fn alone_flags(origins: &[(i64, i64)], g: &Geom) -> Vec<bool> {
-    static OFF: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let n = origins.len();
-    // RUSTDROPS_NO_ALONE=1 turns the skip off (to measure what it buys)
-    if *OFF.get_or_init(|| std::env::var_os("RUSTDROPS_NO_ALONE").is_some()) {
-        return vec![false; n];
-    }
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by_key(|&i| (origins[i].1, i));
     let mut alone = vec![true; n];
@@ -203,6 +198,8 @@ pub struct Subdomain {
     pub(crate) alone: bool,
     /// Dense scratch of the semi-implicit step (empty until first used).
     pub(crate) scratch: Vec<f64>,
+    /// The box's face velocities under a general flow (`flow::face_window`; empty until used).
+    pub(crate) faces: Vec<f64>,
 }
 
 impl Subdomain {
@@ -217,6 +214,7 @@ impl Subdomain {
             next: vec![0.0; n],
             alone: false,
             scratch: Vec::new(),
+            faces: Vec::new(),
         }
     }
 

@@ -1,6 +1,6 @@
 //! Engine invariants through the public Rust API (the physics tests proper are in tests/*.py).
 
-use rustdrops_core::params::{AreaConstraint, Dynamics, Params};
+use rustdrops_core::params::{AreaConstraint, Dynamics, Params, SubdomainBc};
 use rustdrops_core::{Error, InitSpec, Simulation};
 
 fn dense(seed: u64) -> InitSpec {
@@ -127,4 +127,83 @@ fn team_errors_and_thread_counts_match_one_thread() {
         s.advance(30.0).unwrap();
     }
     assert_eq!(a.to_bytes(), b.to_bytes());
+}
+
+/// psi on the cell corners ((L + 1) x Lx): a Poiseuille part plus a cellular part that vanishes
+/// on both walls (so u_y = 0 there), amplitude `a` for the cells.
+fn stream(l: usize, lx: usize, q: f64, a: f64) -> Vec<f64> {
+    let (lf, lxf) = (l as f64, lx as f64);
+    let mut psi = vec![0.0; (l + 1) * lx];
+    for j in 0..=l {
+        let y = j as f64;
+        // int_0^y 4 q s (L - s) / L^2 ds
+        let pois = 4.0 * q * (lf * y * y / 2.0 - y * y * y / 3.0) / (lf * lf);
+        for i in 0..lx {
+            let x = i as f64;
+            let cell = (std::f64::consts::PI * y / lf).sin().powi(2)
+                * (2.0 * std::f64::consts::PI * x / lxf).sin();
+            psi[j * lx + i] = pois + a * cell;
+        }
+    }
+    psi
+}
+
+#[test]
+fn flux_form_advection_keeps_every_mass_under_a_general_divergence_free_flow() {
+    use rustdrops_core::flow::{faces_from_stream, Prescribed};
+    for bc in [SubdomainBc::Periodic, SubdomainBc::NoFlux] {
+        let mut p = Params::table_s1(64);
+        p.subdomain_bc = bc;
+        let (l, lx) = (p.l, p.lx);
+        let mut sim = Simulation::new(p, &dense(3), 1).unwrap();
+        sim.relax(200.0).unwrap();
+        let (ux, uy) = faces_from_stream(&stream(l, lx, 0.01, 0.05), l, lx);
+        let umax = ux.iter().chain(&uy).fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            uy.iter().any(|v| v.abs() > 0.1 * umax),
+            "the flow must have a y part"
+        );
+        sim.set_flow(Box::new(Prescribed::new(l, lx, ux, uy).unwrap()))
+            .unwrap();
+        let (m0, x0) = (masses(&sim), sim.observe());
+        sim.advance(1000.0).unwrap();
+        let x1 = sim.observe();
+        for (a, b) in m0.iter().zip(masses(&sim)) {
+            assert!(((b - a) / a).abs() < 1e-12, "{bc:?}: {a} -> {b}");
+        }
+        // and the droplets did move with it
+        let moved = x0
+            .iter()
+            .zip(&x1)
+            .map(|(a, b)| (b.x - a.x).hypot(b.y - a.y))
+            .fold(0.0, f64::max);
+        assert!(moved > 3.0, "{bc:?}: largest displacement {moved}");
+    }
+}
+
+#[test]
+fn face_form_of_the_imposed_flow_gives_the_imposed_trajectory() {
+    use rustdrops_core::flow::Prescribed;
+    let mut p = Params::table_s1(64);
+    p.pe = 30.0;
+    let (l, lx) = (p.l, p.lx);
+    let mut a = Simulation::new(p.clone(), &dense(4), 1).unwrap();
+    a.relax(100.0).unwrap();
+    let mut b = Simulation::new(p.clone(), &dense(4), 1).unwrap();
+    b.load_bytes(&a.to_bytes()).unwrap();
+    let ux: Vec<f64> = (0..l * lx).map(|k| p.vx((k / lx) as f64 + 0.5)).collect();
+    b.set_flow(Box::new(
+        Prescribed::new(l, lx, ux, vec![0.0; (l + 1) * lx]).unwrap(),
+    ))
+    .unwrap();
+    a.advance(500.0).unwrap();
+    b.advance(500.0).unwrap();
+    let worst = a
+        .observe()
+        .iter()
+        .zip(b.observe())
+        .map(|(p, q)| (p.x - q.x).abs().max((p.y - q.y).abs()))
+        .fold(0.0, f64::max);
+    // the same fluxes in another operation order: equal to round-off, not bit for bit
+    assert!(worst < 1e-9, "{worst}");
 }

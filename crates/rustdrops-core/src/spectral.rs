@@ -1,5 +1,5 @@
 //! The exact linear solve of the stabilised semi-implicit (IMEX) Cahn–Hilliard step on one box,
-//! and the per-mode factors of the exponential integrators ([`crate::etd`]) on the same basis.
+//! and the per-mode factors of the exponential integrators ([`crate::integrate::etd`]) on the same basis.
 //!
 //! With x edges wrapped (period w) and y edges mirrored about the cell faces, the 5-point
 //! Laplacian of a w x h box is diagonalised by an orthonormal real DFT basis in x and the
@@ -21,6 +21,36 @@
 
 use std::f64::consts::PI;
 
+/// |z| below which phi2 is summed from its Taylor series (the closed form cancels there).
+const SERIES_BELOW: f64 = 1.0;
+
+/// phi1(z) = (e^z - 1) / z, phi1(0) = 1; `exp_m1` keeps full relative accuracy down to z -> 0.
+pub fn phi1(z: f64) -> f64 {
+    if z == 0.0 {
+        1.0
+    } else {
+        z.exp_m1() / z
+    }
+}
+
+/// phi2(z) = (e^z - 1 - z) / z^2, phi2(0) = 1/2: Taylor series sum_k z^k / (k + 2)! (Horner,
+/// 20 terms: the first neglected one is below 1e-21 relative) for |z| < 1, the closed form with
+/// `exp_m1` above (it loses at most ~2 bits at |z| = 1).
+pub fn phi2(z: f64) -> f64 {
+    if z.abs() < SERIES_BELOW {
+        // coefficients 1/(k+2)!, k = 0..19, summed from the highest
+        let mut c = [0.0f64; 20];
+        let mut f = 2.0; // 2!
+        for (k, ck) in c.iter_mut().enumerate() {
+            *ck = 1.0 / f;
+            f *= (k + 3) as f64;
+        }
+        c.iter().rev().fold(0.0, |acc, &ck| acc * z + ck)
+    } else {
+        (z.exp_m1() - z) / (z * z)
+    }
+}
+
 /// Transform tables and inverse divisors for one box size and one (dt, M, S, kappa).
 #[derive(Debug, Clone)]
 pub struct Spectral {
@@ -38,7 +68,7 @@ pub struct Spectral {
     /// integrators)
     inv: Vec<f64>,
     /// Per-mode factors of the exponential integrators (empty for imex / imex2), see
-    /// [`crate::etd`]: z = dt L, L = -M (kappa lam^2 + S lam); e^z, dt phi1(z), dt phi2(z).
+    /// [`crate::integrate::etd`]: z = dt L, L = -M (kappa lam^2 + S lam); e^z, dt phi1(z), dt phi2(z).
     pub(crate) ez: Vec<f64>,
     pub(crate) q1: Vec<f64>,
     pub(crate) q2: Vec<f64>,
@@ -141,7 +171,7 @@ impl Spectral {
 
     /// Tables for w x h boxes and the exponential integrators: per mode z = dt L,
     /// L = -M (kappa lam^2 + S lam), the factors e^z, dt phi1(z) and dt phi2(z)
-    /// ([`crate::etd::phi1`], [`crate::etd::phi2`]). The (0, 0) mode has z = 0 exactly
+    /// ([`phi1`], [`phi2`]). The (0, 0) mode has z = 0 exactly
     /// (1, dt, dt / 2), so the step conserves mass to round-off.
     pub fn etd(w: usize, h: usize, dt: f64, m: f64, s: f64, kappa: f64) -> Self {
         let (qx, lx) = dft_basis(w);
@@ -158,8 +188,8 @@ impl Spectral {
                 };
                 let i = k * w + j;
                 ez[i] = z.exp();
-                q1[i] = dt * crate::etd::phi1(z);
-                q2[i] = dt * crate::etd::phi2(z);
+                q1[i] = dt * phi1(z);
+                q2[i] = dt * phi2(z);
             }
         }
         Spectral {
@@ -305,5 +335,83 @@ mod tests {
         for (o, e) in out.iter().zip(&x) {
             assert!((o - e).abs() < 1e-12);
         }
+    }
+
+    /// Complex numbers, just enough for the contour integral below.
+    #[derive(Clone, Copy)]
+    struct C(f64, f64);
+    impl C {
+        fn sub(self, o: C) -> C {
+            C(self.0 - o.0, self.1 - o.1)
+        }
+        fn mul(self, o: C) -> C {
+            C(self.0 * o.0 - self.1 * o.1, self.0 * o.1 + self.1 * o.0)
+        }
+        fn div(self, o: C) -> C {
+            let d = o.0 * o.0 + o.1 * o.1;
+            C(
+                (self.0 * o.0 + self.1 * o.1) / d,
+                (self.1 * o.0 - self.0 * o.1) / d,
+            )
+        }
+        fn exp(self) -> C {
+            let e = self.0.exp();
+            C(e * self.1.cos(), e * self.1.sin())
+        }
+    }
+
+    /// phi1, phi2 by the Kassam–Trefethen contour mean over a circle of radius 1 around z (the
+    /// closed forms evaluated only at |w| >= 1, so without cancellation): an independent
+    /// reference, accurate to ~1e-15 for z in [-2000, 0].
+    fn phi_contour(z: f64) -> (f64, f64) {
+        let m = 128;
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for j in 0..m {
+            let th = std::f64::consts::PI * (j as f64 + 0.5) / m as f64 * 2.0;
+            let wz = C(z + th.cos(), th.sin());
+            let e = wz.exp();
+            let one = C(1.0, 0.0);
+            let p1 = e.sub(one).div(wz);
+            let p2 = e.sub(one).sub(wz).div(wz.mul(wz));
+            s1 += p1.0;
+            s2 += p2.0;
+        }
+        (s1 / m as f64, s2 / m as f64)
+    }
+
+    /// Naive closed forms (what the series and exp_m1 guard against).
+    fn naive(z: f64) -> (f64, f64) {
+        ((z.exp() - 1.0) / z, (z.exp() - 1.0 - z) / (z * z))
+    }
+
+    #[test]
+    fn phi_functions_are_accurate_for_small_and_large_z() {
+        assert_eq!(phi1(0.0), 1.0);
+        assert_eq!(phi2(0.0), 0.5);
+        let mut zs: Vec<f64> = vec![-1e-300, -1e-12, -1e-8, -1e-5, -1e-3, -0.1, -0.5];
+        zs.extend([
+            -0.999, -1.0, -1.001, -1.5, -3.0, -10.0, -40.0, -300.0, -2000.0,
+        ]);
+        zs.extend([1e-10, 1e-4, 0.3, 0.999, 1.0, 2.0]); // not used by the step, still right
+        for &z in &zs {
+            let (c1, c2) = phi_contour(z);
+            let (e1, e2) = ((phi1(z) - c1) / c1, (phi2(z) - c2) / c2);
+            assert!(
+                e1.abs() < 1e-14 && e2.abs() < 1e-14,
+                "z = {z}: {e1:e} {e2:e}"
+            );
+            // the series against a 3-term Taylor expansion where that is exact to 1e-16
+            if z.abs() < 1e-5 {
+                assert!((phi1(z) - (1.0 + z / 2.0 + z * z / 6.0)).abs() < 1e-16);
+                assert!((phi2(z) - (0.5 + z / 6.0 + z * z / 24.0)).abs() < 1e-16);
+            }
+            // the recurrence phi1 = 1 + z phi2
+            assert!((phi1(z) - (1.0 + z * phi2(z))).abs() < 4e-16 * (1.0 + z.abs() * phi2(z)));
+        }
+        // the test would catch the naive formulas: they are off by far more near 0
+        let z = -1e-7;
+        let (c1, c2) = phi_contour(z);
+        let (n1, n2) = naive(z);
+        assert!(((n2 - c2) / c2).abs() > 1e-4 && ((n1 - c1) / c1).abs() > 1e-10);
     }
 }
