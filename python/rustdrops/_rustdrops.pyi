@@ -1,10 +1,23 @@
-"""Type stubs of the compiled engine (crates/rustdrops-py)."""
+"""Type stubs of the compiled engine (crates/rustdrops-py/src/lib.rs).
 
-from typing import Any
+Checked against the built extension in CI (`.ci/run`: `python -m mypy.stubtest
+rustdrops._rustdrops`): every `#[pyfunction]` and `#[pymethods]` entry must appear here with the
+same parameters."""
+
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
 import pyarrow as pa
+
+__all__ = [
+    "Engine",
+    "validate",
+    "stability_bound",
+    "default_dt",
+    "n_for_packing",
+    "reference_kernel_seconds",
+]
 
 def validate(params: dict[str, Any]) -> dict[str, Any]: ...
 def stability_bound(params: dict[str, Any]) -> float: ...
@@ -12,23 +25,33 @@ def default_dt(
     d: float, dynamics: str, eps: float, xi: float, m: float, laplacian: str
 ) -> float: ...
 def n_for_packing(params: dict[str, Any], packing_fraction: float) -> int: ...
+def reference_kernel_seconds(n: int, w: int, h: int, steps: int, threads: int) -> float:
+    """Wall seconds of `steps` steps of the tight reference kernel on n boxes of w x h sites
+    (threads = 0: all cores); for `rustdrops bench`."""
 
+@final
 class Engine:
-    n: int
-    time: float
-    step: int
-    relax_steps: int
-    threads: int
-    box_shape: tuple[int, int]
-    def __init__(
-        self,
+    def __new__(
+        cls,
         params: dict[str, Any],
         centers: list[tuple[float, float]],
         frozen: list[int],
         packing_fraction: float,
         seed: int,
         threads: int,
-    ) -> None: ...
+    ) -> Engine: ...
+    @property
+    def n(self) -> int: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def step(self) -> int: ...
+    @property
+    def relax_steps(self) -> int: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def box_shape(self) -> tuple[int, int]: ...
     def derived(self) -> dict[str, Any]: ...
     def set_pe(self, pe: float) -> None: ...
     def set_check_every(self, n: int) -> None: ...
@@ -49,3 +72,5 @@ class Engine:
     def frozen(self) -> list[bool]: ...
     def to_bytes(self) -> bytes: ...
     def load_bytes(self, data: bytes) -> None: ...
+    def load_fields(self, data: bytes) -> None:
+        """Fields and box positions of a state saved under other numerics; clocks reset to 0."""
