@@ -33,7 +33,6 @@ from .neighbours import Bonds, delaunay_bonds
 
 YIELD_THRESHOLD = 2.5e-3  # <V_par> at and above which a run counts as yielded (paper)
 STRING_THRESHOLD = 1.0  # gamma_2 below which a yielded run is string-like (paper)
-PHI0 = 2.0
 
 # ----------------------------------------------------------------------------- loading
 

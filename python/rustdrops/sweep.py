@@ -45,7 +45,6 @@ it). ``OUT/sweep_status.parquet`` lists every point's status, time and error.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import os
 import time
@@ -56,7 +55,6 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -258,50 +256,16 @@ def harmonise(path: Path, values: dict[str, Any]) -> None:
         os.replace(tmp, path)
 
 
-def _fallback_observables(run_dir: Path, cfg: Config, t_eq: float | None) -> dict[str, Any]:
-    """Used only while rustdrops.observables is missing: <V_par> (mean over droplets and
-    t >= t_eq of vx / V) and gamma2 (excess kurtosis of the speeds |v|/V)."""
-    from scipy.stats import kurtosis
+def analyse_point(run_dir: Path, values: dict[str, Any], t_eq: float | None) -> dict[str, Any]:
+    """Write run_dir/observables.parquet (rustdrops.observables.analyze), give it the hive keys
+    as typed columns, and return its scalars."""
+    from .observables import analyze
 
-    traj = pq.read_table(run_dir / "trajectory.parquet", columns=["t", "vx", "vy"])
-    t0 = cfg.t_sim / 2 if t_eq is None else t_eq
-    keep = traj.column("t").to_numpy() >= t0
-    vx = traj.column("vx").to_numpy()[keep] / cfg.V
-    speed = np.hypot(vx, traj.column("vy").to_numpy()[keep] / cfg.V)
-    return {"V_par": float(np.mean(vx)) if len(vx) else math.nan,
-            "V": float(np.mean(speed)) if len(speed) else math.nan,
-            "gamma2": float(kurtosis(speed)) if len(speed) > 3 else math.nan,
-            "t_eq": float(t0), "observables_source": "sweep-fallback"}
-
-
-def analyse_point(run_dir: Path, cfg: Config, values: dict[str, Any],
-                  t_eq: float | None) -> dict[str, Any]:
-    """Write run_dir/observables.parquet (rustdrops.observables.analyze when it exists) and
-    return its scalars."""
-    try:
-        from .observables import analyze  # type: ignore[attr-defined]
-    except ImportError:
-        analyze = None
+    analyze(run_dir, t_eq=t_eq)
     out = run_dir / OBSERVABLES
-    if analyze is not None:
-        res = analyze(run_dir, t_eq=t_eq)
-        if not out.is_file():  # contract: analyze writes it; be tolerant
-            _write_row(out, cfg, dict(res))
-    else:
-        _write_row(out, cfg, _fallback_observables(run_dir, cfg, t_eq))
     harmonise(out, values)
     row = pq.read_table(out).slice(0, 1).to_pylist()[0]
     return {k: row.get(k) for k in ("V_par", "gamma2", "Psi_prime") if k in row}
-
-
-def _write_row(path: Path, cfg: Config, obs: dict[str, Any]) -> None:
-    row: dict[str, Any] = {}
-    for k, v in cfg.to_dict().items():
-        row[k] = json.dumps(v) if isinstance(v, list) else v
-    row.update({k: v for k, v in obs.items() if np.isscalar(v) or v is None})
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(pa.Table.from_pylist([row]), tmp)
-    os.replace(tmp, path)
 
 
 def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
@@ -328,7 +292,7 @@ def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
             run(cfg, d, resume=False)
         elif state != "done" or not (d / "trajectory.parquet").is_file():
             run(cfg, d, resume=True)
-        res.update(analyse_point(d, cfg, values, t_eq))
+        res.update(analyse_point(d, values, t_eq))
         (d / "error.txt").unlink(missing_ok=True)
         res["status"] = "resumed" if state == "resume" else "done"
     except Exception as e:  # recorded, so that the other points go on
