@@ -38,7 +38,10 @@ class Reference:
 
     def mu(self) -> np.ndarray:
         p = self.phi
-        h = (p * p).sum(axis=0)
+        return self.mu_of(p, (p * p).sum(axis=0))
+
+    def mu_of(self, p: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Chemical potential of the field(s) p (one droplet or all) given h = sum phi^2."""
         return (self.alpha * (p**3 - 1.5 * PHI0 * p**2 + 0.5 * PHI0**2 * p)
                 - self.kappa * lap(p) + 2 * self.eps * p * (h - p * p))
 
@@ -64,6 +67,20 @@ class Reference:
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             self.phi = self.phi + self.dt * self.rhs()
+
+    def step_per_droplet(self, n: int = 1) -> None:
+        """The same Cahn-Hilliard Euler step (same bits as :meth:`step`), written as a loop over
+        droplets with one (L, Lx) array each: the NumPy baseline of ``rustdrops bench``
+        (benchmarks/numpy_baseline.py), memory O(L Lx) per temporary instead of O(N L Lx)."""
+        if self.dynamics != "cahn-hilliard":
+            raise NotImplementedError("step_per_droplet: Cahn-Hilliard only")
+        for _ in range(n):
+            h = (self.phi * self.phi).sum(axis=0)
+            new = np.empty_like(self.phi)
+            for i, p in enumerate(self.phi):
+                adv = -self.v * ddx(p)
+                new[i] = p + self.dt * (adv + self.M * lap(self.mu_of(p, h)))
+            self.phi = new
 
 
 def disc_fields(centers: list[tuple[float, float]], L: int, Lx: int, R: float) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import rustdrops
 from rustdrops import Config
-from rustdrops.bench import NumpyCH, run_bench, stability_report
+from rustdrops.bench import load_numpy_baseline, run_bench, stability_report
 from rustdrops.cli import main
 
 
@@ -49,12 +49,15 @@ def test_stability_command(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_numpy_baseline_matches_engine_one_step() -> None:
-    """The NumPy baseline is the same equations: one step from the same fields agrees with the
-    engine away from the box edges (boxes are 32 wide, droplets relaxed for 2 units)."""
+    """The NumPy baseline of the bench (benchmarks/numpy_baseline.py over tests/reference.py)
+    is the same equations: one step from the same fields agrees with the engine away from the
+    box edges (boxes are 32 wide, droplets relaxed for 2 units)."""
+    baseline = load_numpy_baseline()
+    assert baseline is not None  # the tests run from a source checkout
     cfg = rustdrops.Config(L=64, centers=[(20.0, 20.0), (34.0, 40.0)], t_relax=0, Pe=50.0)
     sim = rustdrops.Simulation(cfg)
     sim.relax(2)
-    ref = NumpyCH(np.stack([sim.field(i) for i in range(sim.n)]), cfg)
+    ref = baseline(np.stack([sim.field(i) for i in range(sim.n)]), cfg)
     sim.step(1)
     ref.step()
     for i in range(sim.n):
@@ -62,6 +65,31 @@ def test_numpy_baseline_matches_engine_one_step() -> None:
         g = np.roll(ref.phi[i], -ox, axis=1)[oy:oy + 32, :32]
         inner = (slice(4, 28), slice(4, 28))
         assert np.max(np.abs(f[inner] - g[inner])) < 1e-12
+
+
+def test_numpy_baseline_loop_is_the_reference_step() -> None:
+    """The bench's per-droplet loop (Reference.step_per_droplet) gives the same bits as the
+    vectorised Reference.step the engine tests use."""
+    from reference import Reference, disc_fields
+
+    phi = disc_fields([(20.0, 20.0), (34.0, 30.0), (50.0, 44.0)], 64, 64, 8.0)
+    a = Reference(phi, d=0.5, Pe=50.0)
+    b = Reference(phi, d=0.5, Pe=50.0)
+    a.step(5)
+    b.step_per_droplet(5)
+    assert np.array_equal(a.phi, b.phi) and not np.array_equal(a.phi, phi)
+
+
+def test_bench_without_a_source_checkout_leaves_the_numpy_columns_empty(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import rustdrops.bench as bench
+
+    monkeypatch.setattr(bench, "NUMPY_BASELINE", Path("/nonexistent/numpy_baseline.py"))
+    lines: list[str] = []
+    (r,) = run_bench(sizes=(64,), threads=(1,), units=1.0, repeats=1, numpy=True,
+                     warm_units=1.0, log=lines.append)
+    assert r.numpy_s_per_unit is None and r.speedup_vs_numpy is None and r.engine_sups > 0
+    assert "no NumPy baseline" in lines[0]
 
 
 def _droplet0_after(cfg: rustdrops.Config, steps: int, zero_second: bool) -> np.ndarray:

@@ -13,17 +13,22 @@ Figures (per scene and thread count):
 * ``engine_cpu_sups``, ``ref_cpu_sups``: the same counts per second of process CPU time (all
   threads; rayon workers that spin while waiting count too). On a shared machine the 1-thread
   CPU figure is the steadier one; wall time is what scaling is judged by.
-* ``numpy_s_per_unit``: wall seconds per time unit of :class:`NumpyCH` (one full L x Lx array per
-  droplet, as a physicist would write it first); ``speedup_vs_numpy`` is the ratio of the times
-  per time unit (same scene, same dt), the fair comparison since the NumPy code updates L x Lx
-  sites per droplet where the engine updates only its box.
+* ``numpy_s_per_unit``: wall seconds per time unit of the NumPy baseline (one full L x Lx array
+  per droplet, as a physicist would write it first: the test suite's ``tests/reference.py``,
+  loaded from a source checkout by :func:`load_numpy_baseline`); ``speedup_vs_numpy`` is the
+  ratio of the times per time unit (same scene, same dt), the fair comparison since the NumPy
+  code updates L x Lx sites per droplet where the engine updates only its box. Without a source
+  checkout (an installed wheel) the NumPy columns are empty.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,37 +37,21 @@ from . import _rustdrops
 from .config import Config
 from .simulation import Simulation
 
-PHI0 = 2.0
+NUMPY_BASELINE = Path(__file__).resolve().parents[2] / "benchmarks" / "numpy_baseline.py"
 
 
-class NumpyCH:
-    """The Cahn-Hilliard model on the full grid, one (L, Lx) array per droplet: forward Euler,
-    5-point Laplacians, central-2 advection, periodic x, mirror (no-flux) walls."""
-
-    def __init__(self, phi: np.ndarray, cfg: Config) -> None:
-        self.phi = np.array(phi, dtype=np.float64)  # (N, L, Lx)
-        self.alpha = cfg.alpha
-        self.kappa = cfg.kappa
-        self.eps, self.M, self.dt = cfg.eps, cfg.M, cfg.dt_
-        L = self.phi.shape[1]
-        y = np.arange(L) + 0.5
-        self.v = (4 * cfg.vmax * y * (L - y) / L**2)[:, None]
-
-    @staticmethod
-    def lap(a: np.ndarray) -> np.ndarray:
-        up = np.concatenate([a[:1], a[:-1]], axis=0)
-        dn = np.concatenate([a[1:], a[-1:]], axis=0)
-        return up + dn + np.roll(a, 1, 1) + np.roll(a, -1, 1) - 4 * a
-
-    def step(self) -> None:
-        h = (self.phi**2).sum(axis=0)
-        new = np.empty_like(self.phi)
-        for i, p in enumerate(self.phi):
-            mu = (self.alpha * (p**3 - 1.5 * PHI0 * p**2 + 0.5 * PHI0**2 * p)
-                  - self.kappa * self.lap(p) + 2 * self.eps * p * (h - p * p))
-            adv = -self.v * 0.5 * (np.roll(p, -1, 1) - np.roll(p, 1, 1))
-            new[i] = p + self.dt * (adv + self.M * self.lap(mu))
-        self.phi = new
+def load_numpy_baseline() -> Callable[[np.ndarray, Config], Any] | None:
+    """The NumPy baseline's constructor, ``(phi (N, L, Lx), cfg) -> object with .step()``, from
+    ``benchmarks/numpy_baseline.py`` of the source checkout this package runs from (benchmark
+    code, not part of the library); None when that file is absent (an installed wheel)."""
+    if not NUMPY_BASELINE.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("_rustdrops_numpy_baseline", NUMPY_BASELINE)
+    if spec is None or spec.loader is None:
+        return None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.NumpyBaseline  # type: ignore[no-any-return]
 
 
 @dataclass
@@ -94,13 +83,14 @@ def bench_config(L: int, threads: int, **overrides: Any) -> Config:
     return Config(**kw)
 
 
-def _numpy_seconds_per_step(sim: Simulation, cfg: Config, max_droplets: int) -> tuple[float, int]:
+def _numpy_seconds_per_step(sim: Simulation, cfg: Config, max_droplets: int,
+                            baseline: Callable[[np.ndarray, Config], Any]) -> tuple[float, int]:
     """Seconds per NumPy step for the scene's current fields (median of 3 steps). At most
     ``max_droplets`` droplets are stepped and the time is scaled by N / k: every part of the
     NumPy step (h, and the per-droplet loop) is linear in N; the cap bounds memory at L = 512."""
     n = sim.n
     k = min(n, max_droplets)
-    ref = NumpyCH(np.stack([sim.field(i) for i in range(k)]), cfg)
+    ref = baseline(np.stack([sim.field(i) for i in range(k)]), cfg)
     ts = []
     for _ in range(3):
         t0 = time.perf_counter()
@@ -121,8 +111,13 @@ def run_bench(
     log: Any = None,
 ) -> list[BenchRow]:
     """Benchmark each L on each thread count; engine and reference kernel are interleaved
-    ``repeats`` times and the medians reported (the machine may be shared)."""
+    ``repeats`` times and the medians reported (the machine may be shared). ``numpy``: also
+    time the NumPy baseline (skipped, with a line to ``log``, when :func:`load_numpy_baseline`
+    finds no source checkout)."""
     rows: list[BenchRow] = []
+    baseline = load_numpy_baseline() if numpy else None
+    if numpy and baseline is None and log is not None:
+        log(f"# no NumPy baseline: {NUMPY_BASELINE} not found (it comes with a source checkout)")
     for L in sizes:
         np_step: float | None = None
         for th in threads:
@@ -133,8 +128,8 @@ def run_bench(
             steps = max(1, round(units / dt))
             bh, bw = sim.box_shape
             n = sim.n
-            if numpy and np_step is None:
-                np_step, _k = _numpy_seconds_per_step(sim, cfg, numpy_max_droplets)
+            if baseline is not None and np_step is None:
+                np_step, _k = _numpy_seconds_per_step(sim, cfg, numpy_max_droplets, baseline)
             e_t: list[float] = []
             r_t: list[float] = []
             e_c: list[float] = []

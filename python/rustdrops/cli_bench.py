@@ -20,8 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "time), wall seconds per simulated time unit, the explicit-Euler dt bound, the rate of "
         "a tight reference kernel (one explicit Cahn-Hilliard update given h) on the same boxes "
         "and the engine's fraction of it, and the time per unit of a straightforward full-grid "
-        "NumPy implementation of the same equations with the speed-up over it. Engine and "
-        "reference are interleaved --repeat times and medians reported.",
+        "NumPy implementation of the same equations (benchmarks/numpy_baseline.py; needs a "
+        "source checkout) with the speed-up over it. Engine and reference are interleaved "
+        "--repeat times and medians reported.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--L", dest="sizes", type=int, nargs="+", default=[128, 256, 512],
