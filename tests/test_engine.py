@@ -9,14 +9,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import rustdrops
+from conftest import cfg
 from reference import Reference, disc_fields
 from rustdrops import Config, Simulation
-
-
-def cfg(**kw) -> Config:
-    base = dict(t_relax=0, t_sim=0, sample_every=1)
-    base.update(kw)
-    return Config(**base)
 
 
 def v_profile(c: Config, y: np.ndarray) -> np.ndarray:

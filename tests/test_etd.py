@@ -10,25 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rustdrops
+from conftest import cfg, fields, masses
 from rustdrops import Config, Simulation
 from rustdrops.cli import main as cli
 from rustdrops.errors import ConfigError
 
 ETD = ("etd1", "etdrk2")
-
-
-def cfg(**kw: object) -> Config:
-    base: dict[str, object] = dict(t_relax=0, t_sim=0, sample_every=1)
-    base.update(kw)
-    return Config(**base)  # type: ignore[arg-type]
-
-
-def fields(sim: Simulation) -> np.ndarray:
-    return np.stack([sim.box_field(i)[0] for i in range(sim.n)])
-
-
-def masses(sim: Simulation) -> np.ndarray:
-    return fields(sim).sum(axis=(1, 2))
 
 
 @pytest.mark.parametrize("integ", ETD)

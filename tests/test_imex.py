@@ -8,22 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import cfg, fields, masses
 from rustdrops import Config, Simulation
 from rustdrops.errors import ConfigError
-
-
-def cfg(**kw: object) -> Config:
-    base: dict[str, object] = dict(t_relax=0, t_sim=0, sample_every=1)
-    base.update(kw)
-    return Config(**base)  # type: ignore[arg-type]
-
-
-def fields(sim: Simulation) -> np.ndarray:
-    return np.stack([sim.box_field(i)[0] for i in range(sim.n)])
-
-
-def masses(sim: Simulation) -> np.ndarray:
-    return fields(sim).sum(axis=(1, 2))
 
 
 def test_mass_is_exact_isolated_and_dense() -> None:
