@@ -298,7 +298,8 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
 
 
 def test_slurm_section_builds_a_job_script() -> None:
-    pytest.importorskip("dask_jobqueue")
+    """No SLURM needed: the cluster object only writes the job script it would submit (the
+    test extra installs dask-jobqueue, so this runs in CI)."""
     from rustdrops.sweep import slurm_cluster
 
     c = slurm_cluster({"type": "slurm", "queue": "compute", "cores": 4, "memory": "8GB",
