@@ -32,10 +32,9 @@ def phi_com_and_flow(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---------------------------------------------------------------- interface and Laplace law
-@pytest.mark.parametrize("xi", [2.0, 4.0])
-def test_flat_interface_is_tanh_with_width_xi(xi: float) -> None:
-    """A flat interface relaxes to phi = (phi0/2)(1 - tanh((y - y0)/xi)); the lattice error is
-    second order in 1/xi (checked by the ratio of the two widths)."""
+def _flat_interface_error(xi: float) -> float:
+    """Max |phi - tanh profile| of a relaxed flat interface of width xi (and checks it stays
+    flat)."""
     L = 64
     c = cfg(L=L, Lx=32, L_sub=64, xi=xi, d=0.5, Pe=0.0, centers=[(16.0, 32.0)])
     sim = Simulation(c)
@@ -49,15 +48,17 @@ def test_flat_interface_is_tanh_with_width_xi(xi: float) -> None:
     assert np.ptp(f, axis=1).max() < 1e-10            # stays flat
     # fit only the interface position (mass conservation fixes it at 32 by symmetry)
     exact = 1.0 - np.tanh((y - 32.0) / xi)
-    err = np.abs(prof - exact).max()
-    test_flat_interface_is_tanh_with_width_xi.errs[xi] = err  # type: ignore[attr-defined]
-    assert err < 0.02 * (2.0 / xi) ** 2
-    if len(test_flat_interface_is_tanh_with_width_xi.errs) == 2:  # type: ignore[attr-defined]
-        e = test_flat_interface_is_tanh_with_width_xi.errs  # type: ignore[attr-defined]
-        assert 3.0 < e[2.0] / e[4.0] < 5.5              # O(h^2): halving h/xi -> /4
+    return float(np.abs(prof - exact).max())
 
 
-test_flat_interface_is_tanh_with_width_xi.errs = {}  # type: ignore[attr-defined]
+def test_flat_interface_is_tanh_with_width_xi() -> None:
+    """A flat interface relaxes to phi = (phi0/2)(1 - tanh((y - y0)/xi)); the lattice error is
+    second order in 1/xi (checked by the ratio of the errors at the two widths, both computed
+    here)."""
+    e = {xi: _flat_interface_error(xi) for xi in (2.0, 4.0)}
+    for xi, err in e.items():
+        assert err < 0.02 * (2.0 / xi) ** 2, (xi, err)
+    assert 3.0 < e[2.0] / e[4.0] < 5.5, e            # O(h^2): halving h/xi -> /4
 
 
 def test_laplace_law() -> None:

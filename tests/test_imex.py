@@ -137,11 +137,28 @@ def test_refused_configurations(kw: dict[str, object], key: str) -> None:
         assert "imex" in str(ei.value) or "integrator" in str(ei.value)
 
 
-def test_accepted_edge_cases() -> None:
-    # noflux boxes spanning Lx have wrapped x edges: allowed
-    cfg(integrator="imex", subdomain_bc="noflux", L=64, Lx=32, L_sub=32,
-        centers=[(16.0, 32.0)])
-    cfg(integrator="imex", advection="central4", dt=2.0)
+@pytest.mark.parametrize(
+    "kw",
+    [
+        # noflux boxes spanning Lx have wrapped x edges: allowed
+        dict(subdomain_bc="noflux", L=64, Lx=32, L_sub=32, centers=[(16.0, 32.0)]),
+        dict(advection="central4", dt=2.0, L=64, packing_fraction=0.5),
+    ],
+)
+def test_accepted_edge_cases(kw: dict[str, object]) -> None:
+    """Accepted as given (no key silently changed) and they run: 20 imex steps keep every
+    droplet's mass to round-off and the fields bounded."""
+    c = cfg(integrator="imex", **kw)
+    assert c.engine_params()["integrator"] == "imex"
+    for k in ("subdomain_bc", "advection", "dt", "L_sub"):
+        if k in kw:
+            assert getattr(c, k + "_", getattr(c, k)) == kw[k], k
+    sim = Simulation(c)
+    m0 = masses(sim)
+    sim.step(20)
+    f = fields(sim)
+    assert np.abs(masses(sim) / m0 - 1).max() < 1e-12
+    assert np.isfinite(f).all() and -0.1 < f.min() and f.max() < 2.1
 
 
 # ---------------------------------------------------------------- imex2 (second order)
