@@ -119,22 +119,27 @@ def test_euler_is_still_the_default() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kw", "key"),
+    ("kw", "key", "needle"),
     [
-        (dict(integrator="rk4"), "integrator"),
-        (dict(integrator="imex", dynamics="allen-cahn"), "integrator"),
-        (dict(integrator="imex", laplacian="9pt"), "laplacian"),
-        (dict(integrator="imex", subdomain_bc="noflux"), "subdomain_bc"),
-        (dict(integrator="imex", subdomain_bc="dirichlet", L_sub=40), "subdomain_bc"),
-        (dict(integrator="imex", dt=4.0, Pe=5e4), "Pe"),  # advective Courant limit stays
+        (dict(integrator="rk4"), "integrator", "got 'rk4', allowed: \"euler\", \"imex\""),
+        (dict(integrator="imex", dynamics="allen-cahn"), "integrator",
+         '"imex" is implemented for dynamics = "cahn-hilliard" only'),
+        (dict(integrator="imex", laplacian="9pt"), "laplacian", 'needs laplacian = "5pt"'),
+        (dict(integrator="imex", subdomain_bc="noflux"), "subdomain_bc",
+         'needs subdomain_bc = "periodic"'),
+        (dict(integrator="imex", subdomain_bc="dirichlet", L_sub=40), "subdomain_bc",
+         'needs subdomain_bc = "periodic"'),
+        # the advective Courant limit stays
+        (dict(integrator="imex", dt=4.0, Pe=5e4), "Pe", "exceeds the advective limit"),
     ],
 )
-def test_refused_configurations(kw: dict[str, object], key: str) -> None:
+def test_refused_configurations(kw: dict[str, object], key: str, needle: str) -> None:
+    """Refused on the right key, with a message saying why (every message starts with its key,
+    so the key alone is no check of the text)."""
     with pytest.raises(ConfigError) as ei:
         cfg(**kw)
     assert ei.value.key == key
-    if key != "Pe":
-        assert "imex" in str(ei.value) or "integrator" in str(ei.value)
+    assert needle in str(ei.value), str(ei.value)
 
 
 @pytest.mark.parametrize(
