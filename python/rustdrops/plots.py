@@ -1,7 +1,9 @@
 """Figures of one run (the paper's panels), snapshots of the droplet fields and movies.
 
-All figures use the Agg backend and fixed pixel sizes: panels are ``PANEL_PX`` (640 x 480),
-snapshots and movie frames ``snapshot_size(cfg)`` (800 wide, height a multiple of 16).
+All figures are drawn on their own Agg canvas (no pyplot, so importing this module leaves the
+session's backend alone: inline plots in a notebook keep working) with fixed pixel sizes: panels
+are ``PANEL_PX`` (640 x 480), snapshots and movie frames ``snapshot_size(cfg)`` (800 wide, height
+a multiple of 16).
 """
 
 from __future__ import annotations
@@ -10,20 +12,19 @@ import math
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+from matplotlib.artist import setp
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import polars as pl  # noqa: E402
-import pyarrow as pa  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .config import Config  # noqa: E402
-from .errors import ConfigError  # noqa: E402
-from .neighbours import delaunay_bonds  # noqa: E402
-from .observables import analyze, load_config  # noqa: E402
+from .config import Config
+from .errors import ConfigError
+from .neighbours import delaunay_bonds
+from .observables import analyze, load_config
 
 PANEL_PX = (640, 480)
 DPI = 100
@@ -36,15 +37,21 @@ def params_title(cfg: Config) -> str:
             f"{cfg.dynamics}, seed={cfg.seed}")
 
 
-def _panel() -> tuple[Figure, plt.Axes]:
-    fig = plt.figure(figsize=(PANEL_PX[0] / DPI, PANEL_PX[1] / DPI), dpi=DPI)
+def _figure(w_px: int, h_px: int) -> Figure:
+    """A figure of w_px x h_px pixels on its own Agg canvas (not registered with pyplot)."""
+    fig = Figure(figsize=(w_px / DPI, h_px / DPI), dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _panel() -> tuple[Figure, Axes]:
+    fig = _figure(*PANEL_PX)
     ax = fig.add_axes((0.13, 0.12, 0.82, 0.76))
     return fig, ax
 
 
 def _save(fig: Figure, path: Path) -> Path:
     fig.savefig(path, dpi=DPI)  # no bbox_inches: keeps the pixel size fixed
-    plt.close(fig)
     return path
 
 
@@ -109,7 +116,7 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
     # (c, d) overlap kymograph and U_O(x), Fig 2c,d
     ky = _read(d, "overlap_kymograph")
     up = _read(d, "overlap_potential")
-    fig = plt.figure(figsize=(PANEL_PX[0] / DPI, PANEL_PX[1] / DPI), dpi=DPI)
+    fig = _figure(*PANEL_PX)
     a1 = fig.add_axes((0.13, 0.42, 0.70, 0.46))
     a2 = fig.add_axes((0.13, 0.09, 0.70, 0.24), sharex=a1)
     if ky is not None and up is not None and ky.height:
@@ -130,7 +137,7 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
         a1.set_title(f"overlap kymograph\n{title}", fontsize=9)
     a1.set_ylabel(r"time $t$ [$\Delta t$]")
     a2.set_xlabel(r"$x$ [$\Delta x$]")
-    plt.setp(a1.get_xticklabels(), visible=False)
+    setp(a1.get_xticklabels(), visible=False)
     written.append(_save(fig, out / "overlap.png"))
 
     # (e) chi(t), Fig 2e
@@ -193,7 +200,7 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
 
     # transverse displacement and axis ratio of tracked droplets, Fig 3c,d
     tk = pl.read_parquet(d / "tracks.parquet")
-    fig = plt.figure(figsize=(PANEL_PX[0] / DPI, PANEL_PX[1] / DPI), dpi=DPI)
+    fig = _figure(*PANEL_PX)
     b1 = fig.add_axes((0.13, 0.50, 0.82, 0.38))
     b2 = fig.add_axes((0.13, 0.10, 0.82, 0.32), sharex=b1)
     for i in tk["droplet"].unique().sort().to_list():
@@ -203,7 +210,7 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
     b1.set_ylabel(r"$y_i(t) - y_i(0)$ [$\Delta x$]")
     b2.set_ylabel("axis ratio [1]")
     b2.set_xlabel(r"time $t$ [$\Delta t$]")
-    plt.setp(b1.get_xticklabels(), visible=False)
+    setp(b1.get_xticklabels(), visible=False)
     if tk.height:
         b1.legend(fontsize=7, ncol=4, title="droplet", title_fontsize=7)
     b1.set_title(f"transverse displacement / axis ratio of tracked droplets\n{title}",
@@ -248,7 +255,7 @@ def _decode(table: pa.Table, row: int, cfg: Config) -> tuple[float, np.ndarray, 
 def field_image(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """RGB image (L, Lx, 3): each droplet in its own colour with brightness phi / phi0, white
     background, black outlines where the droplet owning a body site (phi > 1) changes."""
-    cmap = plt.get_cmap("tab20")
+    cmap = matplotlib.colormaps["tab20"]
     col = np.asarray(cmap((np.maximum(label, 0) * 7 % 20) / 19.999))[..., :3]
     a = np.clip(phi / 2.0, 0.0, 1.0)[..., None] * (label >= 0)[..., None]
     rgb = 1.0 - (1.0 - col) * a
@@ -261,7 +268,7 @@ def field_image(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return rgb
 
 
-def draw_snapshot(ax: plt.Axes, table: pa.Table, cfg: Config, row: int,
+def draw_snapshot(ax: Axes, table: pa.Table, cfg: Config, row: int,
                   positions: pl.DataFrame, droplet: int | None) -> float:
     """Draw snapshot ``row`` of the snapshots ``table`` (fields, outlines, Delaunay bonds,
     defects, reference droplet)."""
@@ -322,7 +329,7 @@ def snapshot(run_dir: str | Path, t: float, *, droplet: int | None = 0,
     times, _ = _snapshot_rows(d)
     row = int(np.argmin(np.abs(times - t)))
     w, h = snapshot_size(cfg)
-    fig = plt.figure(figsize=(w / DPI, h / DPI), dpi=DPI)
+    fig = _figure(w, h)
     ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
     tt = draw_snapshot(ax, _snapshot_table(d), cfg, row, _positions(d), droplet)
     if out is None:
@@ -344,7 +351,7 @@ def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
     pos = _positions(d)
     table = _snapshot_table(d)
     w, h = snapshot_size(cfg)
-    fig = plt.figure(figsize=(w / DPI, h / DPI), dpi=DPI)
+    fig = _figure(w, h)
     ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
 
     def frames():
@@ -369,6 +376,4 @@ def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
             if str(e) != "gif requested":
                 print(f"movie: MP4 failed ({e}); writing {target}")
         iio.mimsave(target, list(frames()), duration=1000.0 / fps, loop=0)
-    finally:
-        plt.close(fig)
     return target
