@@ -8,22 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import cfg, fields, masses
 from rustdrops import Config, Simulation
 from rustdrops.errors import ConfigError
-
-
-def cfg(**kw: object) -> Config:
-    base: dict[str, object] = dict(t_relax=0, t_sim=0, sample_every=1)
-    base.update(kw)
-    return Config(**base)  # type: ignore[arg-type]
-
-
-def fields(sim: Simulation) -> np.ndarray:
-    return np.stack([sim.box_field(i)[0] for i in range(sim.n)])
-
-
-def masses(sim: Simulation) -> np.ndarray:
-    return fields(sim).sum(axis=(1, 2))
 
 
 def test_mass_is_exact_isolated_and_dense() -> None:
@@ -132,29 +119,51 @@ def test_euler_is_still_the_default() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kw", "key"),
+    ("kw", "key", "needle"),
     [
-        (dict(integrator="rk4"), "integrator"),
-        (dict(integrator="imex", dynamics="allen-cahn"), "integrator"),
-        (dict(integrator="imex", laplacian="9pt"), "laplacian"),
-        (dict(integrator="imex", subdomain_bc="noflux"), "subdomain_bc"),
-        (dict(integrator="imex", subdomain_bc="dirichlet", L_sub=40), "subdomain_bc"),
-        (dict(integrator="imex", dt=4.0, Pe=5e4), "Pe"),  # advective Courant limit stays
+        (dict(integrator="rk4"), "integrator", "got 'rk4', allowed: \"euler\", \"imex\""),
+        (dict(integrator="imex", dynamics="allen-cahn"), "integrator",
+         '"imex" is implemented for dynamics = "cahn-hilliard" only'),
+        (dict(integrator="imex", laplacian="9pt"), "laplacian", 'needs laplacian = "5pt"'),
+        (dict(integrator="imex", subdomain_bc="noflux"), "subdomain_bc",
+         'needs subdomain_bc = "periodic"'),
+        (dict(integrator="imex", subdomain_bc="dirichlet", L_sub=40), "subdomain_bc",
+         'needs subdomain_bc = "periodic"'),
+        # the advective Courant limit stays
+        (dict(integrator="imex", dt=4.0, Pe=5e4), "Pe", "exceeds the advective limit"),
     ],
 )
-def test_refused_configurations(kw: dict[str, object], key: str) -> None:
+def test_refused_configurations(kw: dict[str, object], key: str, needle: str) -> None:
+    """Refused on the right key, with a message saying why (every message starts with its key,
+    so the key alone is no check of the text)."""
     with pytest.raises(ConfigError) as ei:
         cfg(**kw)
     assert ei.value.key == key
-    if key != "Pe":
-        assert "imex" in str(ei.value) or "integrator" in str(ei.value)
+    assert needle in str(ei.value), str(ei.value)
 
 
-def test_accepted_edge_cases() -> None:
-    # noflux boxes spanning Lx have wrapped x edges: allowed
-    cfg(integrator="imex", subdomain_bc="noflux", L=64, Lx=32, L_sub=32,
-        centers=[(16.0, 32.0)])
-    cfg(integrator="imex", advection="central4", dt=2.0)
+@pytest.mark.parametrize(
+    "kw",
+    [
+        # noflux boxes spanning Lx have wrapped x edges: allowed
+        dict(subdomain_bc="noflux", L=64, Lx=32, L_sub=32, centers=[(16.0, 32.0)]),
+        dict(advection="central4", dt=2.0, L=64, packing_fraction=0.5),
+    ],
+)
+def test_accepted_edge_cases(kw: dict[str, object]) -> None:
+    """Accepted as given (no key silently changed) and they run: 20 imex steps keep every
+    droplet's mass to round-off and the fields bounded."""
+    c = cfg(integrator="imex", **kw)
+    assert c.engine_params()["integrator"] == "imex"
+    for k in ("subdomain_bc", "advection", "dt", "L_sub"):
+        if k in kw:
+            assert getattr(c, k + "_", getattr(c, k)) == kw[k], k
+    sim = Simulation(c)
+    m0 = masses(sim)
+    sim.step(20)
+    f = fields(sim)
+    assert np.abs(masses(sim) / m0 - 1).max() < 1e-12
+    assert np.isfinite(f).all() and -0.1 < f.min() and f.max() < 2.1
 
 
 # ---------------------------------------------------------------- imex2 (second order)
