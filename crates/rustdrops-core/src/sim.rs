@@ -622,7 +622,6 @@ impl Simulation {
                 }
             });
         }
-        drop(flow);
         self.boxes = cells
             .into_iter()
             .map(|c| c.0.into_inner().unwrap())
