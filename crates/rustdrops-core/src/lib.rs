@@ -2,7 +2,8 @@
 //! channel (Cahn–Hilliard or Allen–Cahn dynamics of one phase field per droplet, each on its own
 //! co-moving subdomain, advected by a Poiseuille flow, repelling by overlap).
 //!
-//! Modules: `params` (the paper's parameters and their checks), `subdomain` (one droplet's box,
+//! Modules: `params` (the parameter schema: every config key's kind, range, default and
+//! doc; the engine's parameters, their derived quantities and checks), `subdomain` (one droplet's box,
 //! boundary conditions, recentring, moments), `kernel` (chemical potential, dynamics, explicit
 //! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
 

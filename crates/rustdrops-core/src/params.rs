@@ -5,125 +5,107 @@ use crate::error::{Error, Result};
 /// phi inside a droplet (paper: phi0 = 2).
 pub const PHI0: f64 = 2.0;
 
-/// The two readings of the paper's dynamics (main-text Eq. 2 versus SI Eq. S3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Dynamics {
-    /// dphi/dt + v_x d_x phi = M lap mu   (conserved, Eq. 2 / S1)
-    CahnHilliard,
-    /// dphi/dt + v_x d_x phi = -M (mu + a_i)   (non-conserved, Eq. S3 without the outer Laplacian)
-    AllenCahn,
+/// Defines a config enum once: its variants, their config names (`NAMES`, what the schema
+/// lists as the allowed values), `parse` (the error names `KEY` and the allowed values) and
+/// `name`.
+macro_rules! choice_enum {
+    (
+        $(#[$m:meta])*
+        $name:ident, key = $key:literal {
+            $( $(#[$vm:meta])* $var:ident = $s:literal ),+ $(,)?
+        }
+    ) => {
+        $(#[$m])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum $name {
+            $( $(#[$vm])* $var ),+
+        }
+
+        impl $name {
+            /// The config key this enum is the value of.
+            pub const KEY: &'static str = $key;
+            /// Every variant, in the order of [`Self::NAMES`].
+            pub const ALL: &'static [Self] = &[$(Self::$var),+];
+            /// The config names of the variants (the allowed values of `KEY`).
+            pub const NAMES: &'static [&'static str] = &[$($s),+];
+
+            pub fn parse(s: &str) -> Result<Self> {
+                Self::NAMES
+                    .iter()
+                    .position(|n| *n == s)
+                    .map(|i| Self::ALL[i])
+                    .ok_or_else(|| choice_error(Self::KEY, s, Self::NAMES))
+            }
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( Self::$var => $s ),+
+                }
+            }
+        }
+    };
 }
 
-impl Dynamics {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "cahn-hilliard" => Ok(Self::CahnHilliard),
-            "allen-cahn" => Ok(Self::AllenCahn),
-            _ => Err(Error::config(
-                "dynamics",
-                format!("got {s:?}, allowed: \"cahn-hilliard\", \"allen-cahn\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::CahnHilliard => "cahn-hilliard",
-            Self::AllenCahn => "allen-cahn",
-        }
-    }
+/// `key: got 'value', allowed: "a", "b"` (the value quoted as Python would print it).
+pub fn choice_error(key: &str, got: &str, allowed: &[&str]) -> Error {
+    let alts: Vec<String> = allowed.iter().map(|a| format!("\"{a}\"")).collect();
+    Error::config(
+        key,
+        format!("got {}, allowed: {}", py_str(got), alts.join(", ")),
+    )
 }
 
-/// Area control under Allen–Cahn (ignored under Cahn–Hilliard, which conserves mass by itself).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum AreaConstraint {
-    /// Soft penalty mu_area (1 - A_i / (pi R^2))^2, A_i = sum phi_i^2 / phi0^2 (Loewe et al. 2020).
-    Penalty,
-    /// Exact Lagrange multiplier keeping sum phi_i fixed, acting through g = phi^2 (phi0 - phi)^2.
-    Lagrange,
-    /// No area control (droplets shrink by curvature flow).
-    None,
-}
-
-impl AreaConstraint {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "penalty" => Ok(Self::Penalty),
-            "lagrange" => Ok(Self::Lagrange),
-            "none" => Ok(Self::None),
-            _ => Err(Error::config(
-                "area_constraint",
-                format!("got {s:?}, allowed: \"penalty\", \"lagrange\", \"none\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Penalty => "penalty",
-            Self::Lagrange => "lagrange",
-            Self::None => "none",
-        }
-    }
-}
-
-/// What happens at a subdomain edge that is neither a wall nor the true periodic seam.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SubdomainBc {
-    /// x edges wrap inside the box (advected vapour leaves downstream and re-enters upstream);
-    /// y edges are closed. Conserves mass exactly without a pile-up in front of the droplet.
-    Periodic,
-    /// All edges closed (zero diffusive and advective flux).
-    NoFlux,
-    /// phi = 0 (and mu = 0) outside the box, as in the paper's SI. Mass leaks through the edge.
-    Dirichlet,
-}
-
-impl SubdomainBc {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "periodic" => Ok(Self::Periodic),
-            "noflux" => Ok(Self::NoFlux),
-            "dirichlet" => Ok(Self::Dirichlet),
-            _ => Err(Error::config(
-                "subdomain_bc",
-                format!("got {s:?}, allowed: \"periodic\", \"noflux\", \"dirichlet\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Periodic => "periodic",
-            Self::NoFlux => "noflux",
-            Self::Dirichlet => "dirichlet",
-        }
+choice_enum! {
+    /// The two readings of the paper's dynamics (main-text Eq. 2 versus SI Eq. S3).
+    Dynamics, key = "dynamics" {
+        /// dphi/dt + v_x d_x phi = M lap mu   (conserved, Eq. 2 / S1)
+        CahnHilliard = "cahn-hilliard",
+        /// dphi/dt + v_x d_x phi = -M (mu + a_i)   (non-conserved, Eq. S3 without the outer
+        /// Laplacian)
+        AllenCahn = "allen-cahn",
     }
 }
 
-/// Spatial stencil of the Laplacian.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stencil {
-    /// The reference 5-point Laplacian.
-    Five,
-    /// The isotropic 9-point Laplacian (Oono–Puri weights 2/3, 1/6, -10/3).
-    Nine,
+choice_enum! {
+    /// Area control under Allen–Cahn (ignored under Cahn–Hilliard, which conserves mass by
+    /// itself).
+    AreaConstraint, key = "area_constraint" {
+        /// Soft penalty mu_area (1 - A_i / (pi R^2))^2, A_i = sum phi_i^2 / phi0^2 (Loewe et al.
+        /// 2020).
+        Penalty = "penalty",
+        /// Exact Lagrange multiplier keeping sum phi_i fixed, acting through g = phi^2 (phi0 -
+        /// phi)^2.
+        Lagrange = "lagrange",
+        /// No area control (droplets shrink by curvature flow).
+        None = "none",
+    }
+}
+
+choice_enum! {
+    /// What happens at a subdomain edge that is neither a wall nor the true periodic seam.
+    SubdomainBc, key = "subdomain_bc" {
+        /// x edges wrap inside the box (advected vapour leaves downstream and re-enters
+        /// upstream); y edges are closed. Conserves mass exactly without a pile-up in front of
+        /// the droplet.
+        Periodic = "periodic",
+        /// All edges closed (zero diffusive and advective flux).
+        NoFlux = "noflux",
+        /// phi = 0 (and mu = 0) outside the box, as in the paper's SI. Mass leaks through the
+        /// edge.
+        Dirichlet = "dirichlet",
+    }
+}
+
+choice_enum! {
+    /// Spatial stencil of the Laplacian.
+    Stencil, key = "laplacian" {
+        /// The reference 5-point Laplacian.
+        Five = "5pt",
+        /// The isotropic 9-point Laplacian (Oono–Puri weights 2/3, 1/6, -10/3).
+        Nine = "9pt",
+    }
 }
 
 impl Stencil {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "5pt" => Ok(Self::Five),
-            "9pt" => Ok(Self::Nine),
-            _ => Err(Error::config(
-                "laplacian",
-                format!("got {s:?}, allowed: \"5pt\", \"9pt\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Five => "5pt",
-            Self::Nine => "9pt",
-        }
-    }
     /// Largest eigenvalue of -lap on the lattice (worst-case checkerboard mode).
     pub fn lam_max(self) -> f64 {
         match self {
@@ -133,82 +115,44 @@ impl Stencil {
     }
 }
 
-/// Spatial discretisation of the advection term v_x d_x phi.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Advection {
-    /// Second-order central difference (the reference scheme).
-    Central2,
-    /// Fourth-order central difference.
-    Central4,
-}
-
-impl Advection {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "central2" => Ok(Self::Central2),
-            "central4" => Ok(Self::Central4),
-            _ => Err(Error::config(
-                "advection",
-                format!("got {s:?}, allowed: \"central2\", \"central4\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Central2 => "central2",
-            Self::Central4 => "central4",
-        }
+choice_enum! {
+    /// Spatial discretisation of the advection term v_x d_x phi.
+    Advection, key = "advection" {
+        /// Second-order central difference (the reference scheme).
+        Central2 = "central2",
+        /// Fourth-order central difference.
+        Central4 = "central4",
     }
 }
 
-/// Time integrator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Explicit (forward) Euler, the reference scheme.
-    Euler,
-    /// First-order stabilised semi-implicit Euler (Cahn–Hilliard): the linear biharmonic and a
-    /// stabilisation S lap (phi^{n+1} - phi^n), S = 2 alpha + 8 eps, implicit; the nonlinear part
-    /// and the advection explicit. Solved exactly per box by a real DFT in x and a DCT-II in y.
-    Imex,
-    /// Second-order variant of `Imex` for lone droplets: midpoint predictor, Crank–Nicolson
-    /// corrector on the implicit part; other droplets frozen at the step start.
-    Imex2,
-    /// Exponential Euler (ETD1) for Cahn–Hilliard: the linear part L = -M kappa A^2 (A = -lap)
-    /// integrated exactly per mode, phi' = e^{dt L} phi + dt phi1(dt L) N(phi); same transforms
-    /// as `Imex` (see `crate::etd`).
-    Etd1,
-    /// Cox–Matthews ETDRK2: an `Etd1` predictor a, then phi' = a + dt phi2(dt L) (N(a) - N(phi));
-    /// other droplets frozen at the step start (second order for lone droplets only).
-    Etdrk2,
-}
-
-impl Integrator {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "euler" => Ok(Self::Euler),
-            "imex" => Ok(Self::Imex),
-            "imex2" => Ok(Self::Imex2),
-            "etd1" => Ok(Self::Etd1),
-            "etdrk2" => Ok(Self::Etdrk2),
-            _ => Err(Error::config(
-                "integrator",
-                format!("got {s:?}, allowed: \"euler\", \"imex\", \"imex2\", \"etd1\", \"etdrk2\""),
-            )),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Euler => "euler",
-            Self::Imex => "imex",
-            Self::Imex2 => "imex2",
-            Self::Etd1 => "etd1",
-            Self::Etdrk2 => "etdrk2",
-        }
+choice_enum! {
+    /// Time integrator.
+    Integrator, key = "integrator" {
+        /// Explicit (forward) Euler, the reference scheme.
+        Euler = "euler",
+        /// First-order stabilised semi-implicit Euler (Cahn–Hilliard): the linear biharmonic
+        /// and a stabilisation S lap (phi^{n+1} - phi^n), S = 2 alpha + 8 eps, implicit; the
+        /// nonlinear part and the advection explicit. Solved exactly per box by a real DFT in x
+        /// and a DCT-II in y.
+        Imex = "imex",
+        /// Second-order variant of `Imex` for lone droplets: midpoint predictor, Crank–Nicolson
+        /// corrector on the implicit part; other droplets frozen at the step start.
+        Imex2 = "imex2",
+        /// Exponential Euler (ETD1) for Cahn–Hilliard: the linear part L = -M kappa A^2
+        /// (A = -lap) integrated exactly per mode, phi' = e^{dt L} phi + dt phi1(dt L) N(phi);
+        /// same transforms as `Imex` (see `crate::etd`).
+        Etd1 = "etd1",
+        /// Cox–Matthews ETDRK2: an `Etd1` predictor a, then phi' = a + dt phi2(dt L) (N(a) -
+        /// N(phi)); other droplets frozen at the step start (second order for lone droplets
+        /// only).
+        Etdrk2 = "etdrk2",
     }
 }
 
-/// Everything the engine needs, already resolved (no optional values).
-#[derive(Clone, PartialEq)]
+/// Everything the engine needs, already resolved (no optional values). Each field is one entry
+/// of [`SCHEMA`] (`engine: true`); [`Params::fields`] and [`Params::from_values`] map between
+/// the two by the config key.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Params {
     /// Channel width (rows, y), walls at y = 0 and y = L.
     pub l: usize,
@@ -229,35 +173,6 @@ pub struct Params {
     pub laplacian: Stencil,
     pub advection: Advection,
     pub integrator: Integrator,
-}
-
-/// Same text as `#[derive(Debug)]`, except that the integrator is listed only when it is not
-/// the default: the checkpoint fingerprint (`format!("{:?}", params)`) of an explicit-Euler run
-/// stays what it was before the integrator existed, so its state bytes are unchanged.
-impl std::fmt::Debug for Params {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("Params");
-        d.field("l", &self.l)
-            .field("lx", &self.lx)
-            .field("r", &self.r)
-            .field("xi", &self.xi)
-            .field("eps", &self.eps)
-            .field("m", &self.m)
-            .field("d", &self.d)
-            .field("pe", &self.pe)
-            .field("dt", &self.dt)
-            .field("l_sub", &self.l_sub)
-            .field("dynamics", &self.dynamics)
-            .field("area_constraint", &self.area_constraint)
-            .field("mu_area", &self.mu_area)
-            .field("subdomain_bc", &self.subdomain_bc)
-            .field("laplacian", &self.laplacian)
-            .field("advection", &self.advection);
-        if self.integrator != Integrator::Euler {
-            d.field("integrator", &self.integrator);
-        }
-        d.finish()
-    }
 }
 
 /// D* of [`Params::etd_bound`] (rounded down).
@@ -318,16 +233,6 @@ pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f6
         dt *= 0.5;
     }
     dt
-}
-
-fn positive(key: &str, v: f64) -> Result<()> {
-    if !v.is_finite() || v <= 0.0 {
-        return Err(Error::config(
-            key,
-            format!("must be finite and > 0, got {v}"),
-        ));
-    }
-    Ok(())
 }
 
 impl Params {
@@ -402,27 +307,9 @@ impl Params {
 
     /// Range checks; the message names the key and the allowed range.
     pub fn validate(&self) -> Result<()> {
-        for (k, v) in [
-            ("R", self.r),
-            ("xi", self.xi),
-            ("eps", self.eps),
-            ("M", self.m),
-            ("d", self.d),
-            ("dt", self.dt),
-        ] {
-            positive(k, v)?;
-        }
-        if !self.pe.is_finite() || self.pe < 0.0 {
-            return Err(Error::config(
-                "Pe",
-                format!("must be finite and >= 0, got {}", self.pe),
-            ));
-        }
-        if !self.mu_area.is_finite() || self.mu_area < 0.0 {
-            return Err(Error::config(
-                "mu_area",
-                format!("must be finite and >= 0, got {}", self.mu_area),
-            ));
+        // every field's own range, from the schema (one definition of each range)
+        for (name, v) in self.fields() {
+            spec(name).check(&v)?;
         }
         let min_box = (2.0 * self.r + 4.0 * self.xi).ceil() as usize;
         if self.l < min_box || self.l > 1 << 16 {
@@ -607,5 +494,1276 @@ impl Params {
             ));
         }
         Ok(())
+    }
+}
+
+// ============================================================================ the schema
+//
+// One definition of every config key: its name, group, kind, default, range and one-line doc.
+// The engine's [`Params`] fields are the entries with `engine: true`; the others (run control,
+// outputs, initial placement) are used by the Python package only but are defined, checked and
+// resolved here as well. The binding exports the table (`param_schema()`) and Python's `Config`
+// is generated from it.
+
+/// Where a key belongs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Group {
+    /// The paper's model: channel, droplets, free energy, flow, dynamics.
+    Physics,
+    /// How the model is discretised and integrated.
+    Numerics,
+    /// Durations, sampling, initial placement, threads.
+    RunControl,
+    /// What is written and how often.
+    Outputs,
+}
+
+impl Group {
+    pub const ALL: &'static [Group] = &[
+        Group::Physics,
+        Group::Numerics,
+        Group::RunControl,
+        Group::Outputs,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Group::Physics => "physics",
+            Group::Numerics => "numerics",
+            Group::RunControl => "run_control",
+            Group::Outputs => "outputs",
+        }
+    }
+}
+
+/// The type of a key's value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    Int,
+    Float,
+    /// A string, one of the listed names.
+    Choice(&'static [&'static str]),
+    /// A list of (x, y) pairs of finite numbers.
+    Pairs,
+    /// A list of integers (each within the key's range).
+    Ints,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Int => "int",
+            Kind::Float => "float",
+            Kind::Choice(_) => "str",
+            Kind::Pairs => "pairs",
+            Kind::Ints => "ints",
+        }
+    }
+    /// What a value of this kind is, for "must be given (...)" messages.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Kind::Int => "an integer",
+            Kind::Float => "a number",
+            Kind::Choice(_) => "a string",
+            Kind::Pairs => "a list of [x, y] pairs",
+            Kind::Ints => "a list of integers",
+        }
+    }
+}
+
+/// A key's default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Default {
+    Int(i64),
+    Float(f64),
+    Str(&'static str),
+    /// An empty list.
+    Empty,
+    /// Optional; when not given, derived from the other keys by the rule described (see
+    /// [`resolve`]).
+    Derived(&'static str),
+    /// Optional; when not given, the feature is off (described).
+    Unset(&'static str),
+}
+
+impl Default {
+    /// The value a missing key takes (`Value::None` for optional keys).
+    pub fn value(self) -> Value {
+        match self {
+            Default::Int(v) => Value::Int(v),
+            Default::Float(v) => Value::Float(v),
+            Default::Str(s) => Value::Str(s.to_string()),
+            Default::Empty => Value::Ints(Vec::new()),
+            Default::Derived(_) | Default::Unset(_) => Value::None,
+        }
+    }
+    pub fn optional(self) -> bool {
+        matches!(self, Default::Derived(_) | Default::Unset(_))
+    }
+}
+
+/// One end of a range: the bound and whether it is included.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    pub value: f64,
+    pub inclusive: bool,
+}
+
+/// The allowed values of a number (or of every element of a list of integers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub lo: Option<Bound>,
+    pub hi: Option<Bound>,
+    /// Said after the range in the error message, e.g. "(0 = all cores)"; may be empty.
+    pub note: &'static str,
+}
+
+const fn incl(value: f64) -> Option<Bound> {
+    Some(Bound {
+        value,
+        inclusive: true,
+    })
+}
+const fn excl(value: f64) -> Option<Bound> {
+    Some(Bound {
+        value,
+        inclusive: false,
+    })
+}
+const ANY: Range = Range {
+    lo: None,
+    hi: None,
+    note: "",
+};
+const POSITIVE: Range = Range {
+    lo: excl(0.0),
+    hi: None,
+    note: "",
+};
+const NON_NEGATIVE: Range = Range {
+    lo: incl(0.0),
+    hi: None,
+    note: "",
+};
+const SITES: Range = Range {
+    lo: incl(1.0),
+    hi: incl(65536.0),
+    note: "",
+};
+
+/// A number as Python's `repr` writes it (`-2.0`, `1e-05`, `1e+20`, `nan`), so that messages
+/// read the same whether they come from here or from Python.
+pub fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    // Rust's Debug picks the shortest round-trip digits and switches to an exponent exactly
+    // where Python does (below 1e-4 and from 1e16); only the exponent is written differently.
+    let s = format!("{v:?}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let e: i32 = e.parse().unwrap_or(0);
+            format!("{m}e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs())
+        }
+        None => s,
+    }
+}
+
+/// A string as Python's `repr` writes it (single quotes unless it holds one).
+pub fn py_str(s: &str) -> String {
+    if s.contains('\'') && !s.contains('"') {
+        format!("\"{s}\"")
+    } else {
+        format!("'{}'", s.replace('\\', "\\\\").replace('\'', "\\'"))
+    }
+}
+
+/// A range bound as written in messages: integers as integers, large powers of two as `2**k`.
+fn bound_text(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e20 {
+        let i = v as i128;
+        if i >= 1 << 32 && (i as u128).is_power_of_two() {
+            return format!("2**{}", i.trailing_zeros());
+        }
+        return format!("{i}");
+    }
+    format!("{v}")
+}
+
+impl Range {
+    /// "in [1, 65536]", "finite and > 0", ">= 1": what the error message says is allowed.
+    pub fn text(&self, kind: Kind) -> String {
+        let finite = if kind == Kind::Float {
+            "finite and "
+        } else {
+            ""
+        };
+        let mut s = match (self.lo, self.hi) {
+            (Some(lo), Some(hi)) => format!(
+                "in {}{}, {}{}",
+                if lo.inclusive { '[' } else { '(' },
+                bound_text(lo.value),
+                bound_text(hi.value),
+                if hi.inclusive { ']' } else { ')' }
+            ),
+            (Some(lo), None) => format!(
+                "{finite}{} {}",
+                if lo.inclusive { ">=" } else { ">" },
+                bound_text(lo.value)
+            ),
+            (None, Some(hi)) => format!(
+                "{finite}{} {}",
+                if hi.inclusive { "<=" } else { "<" },
+                bound_text(hi.value)
+            ),
+            (None, None) => "finite".to_string(),
+        };
+        if !self.note.is_empty() {
+            s.push(' ');
+            s.push_str(self.note);
+        }
+        s
+    }
+
+    pub fn contains(&self, v: f64) -> bool {
+        if !v.is_finite() {
+            return false;
+        }
+        let lo_ok = self.lo.is_none_or(|b| {
+            if b.inclusive {
+                v >= b.value
+            } else {
+                v > b.value
+            }
+        });
+        let hi_ok = self.hi.is_none_or(|b| {
+            if b.inclusive {
+                v <= b.value
+            } else {
+                v < b.value
+            }
+        });
+        lo_ok && hi_ok
+    }
+
+    /// The same test for an integer, exact for every i64 (the bounds of integer keys are
+    /// whole numbers).
+    pub fn contains_int(&self, v: i64) -> bool {
+        let v = v as i128;
+        let lo_ok = self.lo.is_none_or(|b| {
+            let x = b.value as i128;
+            if b.inclusive {
+                v >= x
+            } else {
+                v > x
+            }
+        });
+        let hi_ok = self.hi.is_none_or(|b| {
+            let x = b.value as i128;
+            if b.inclusive {
+                v <= x
+            } else {
+                v < x
+            }
+        });
+        lo_ok && hi_ok
+    }
+}
+
+/// A config value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// Not given (optional keys only).
+    None,
+    Int(i64),
+    Float(f64),
+    Str(String),
+    Pairs(Vec<(f64, f64)>),
+    Ints(Vec<i64>),
+}
+
+impl Value {
+    /// The value as Python's `repr` would print it (for messages).
+    pub fn py(&self) -> String {
+        match self {
+            Value::None => "None".into(),
+            Value::Int(v) => v.to_string(),
+            Value::Float(v) => py_float(*v),
+            Value::Str(s) => py_str(s),
+            Value::Pairs(p) => {
+                let items: Vec<String> = p
+                    .iter()
+                    .map(|(x, y)| format!("({}, {})", py_float(*x), py_float(*y)))
+                    .collect();
+                format!("[{}]", items.join(", "))
+            }
+            Value::Ints(v) => {
+                let items: Vec<String> = v.iter().map(|i| i.to_string()).collect();
+                format!("[{}]", items.join(", "))
+            }
+        }
+    }
+    pub fn as_f64(&self) -> Option<f64> {
+        match *self {
+            Value::Float(v) => Some(v),
+            Value::Int(v) => Some(v as f64),
+            _ => None,
+        }
+    }
+    pub fn as_i64(&self) -> Option<i64> {
+        match *self {
+            Value::Int(v) => Some(v),
+            _ => None,
+        }
+    }
+    pub fn as_str(&self) -> Option<&str> {
+        match self {
+            Value::Str(s) => Some(s),
+            _ => None,
+        }
+    }
+    pub fn is_none(&self) -> bool {
+        matches!(self, Value::None)
+    }
+    /// Bitwise equality (0.0 and -0.0 differ, NaN equals itself): "the same run".
+    pub fn same(&self, other: &Value) -> bool {
+        match (self, other) {
+            (Value::Float(a), Value::Float(b)) => a.to_bits() == b.to_bits(),
+            (a, b) => a == b,
+        }
+    }
+}
+
+/// One config key.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    /// The config key (the paper's symbol where it has one).
+    pub name: &'static str,
+    pub group: Group,
+    pub kind: Kind,
+    pub default: Default,
+    pub range: Range,
+    /// One line: what the key is, with its unit.
+    pub doc: &'static str,
+    /// A field of [`Params`] (used by the engine); otherwise used by the Python package only.
+    pub engine: bool,
+}
+
+impl ParamSpec {
+    /// Check a value's kind and range; the message names the key and the allowed range, in
+    /// one line. `Value::None` is allowed for optional keys only.
+    pub fn check(&self, v: &Value) -> Result<()> {
+        let err = |msg: String| Err(Error::config(self.name, msg));
+        let range_err =
+            |got: String| err(format!("must be {}, got {got}", self.range.text(self.kind)));
+        match (self.kind, v) {
+            (_, Value::None) if self.default.optional() => Ok(()),
+            (_, Value::None) => err(format!("must be given ({})", self.kind.describe())),
+            (Kind::Int, Value::Int(i)) => {
+                if self.range.contains_int(*i) {
+                    Ok(())
+                } else {
+                    range_err(i.to_string())
+                }
+            }
+            (Kind::Float, Value::Float(x)) => {
+                if self.range.contains(*x) {
+                    Ok(())
+                } else {
+                    range_err(py_float(*x))
+                }
+            }
+            (Kind::Float, Value::Int(i)) => self.check(&Value::Float(*i as f64)),
+            (Kind::Choice(names), Value::Str(s)) => {
+                if names.contains(&s.as_str()) {
+                    Ok(())
+                } else {
+                    Err(choice_error(self.name, s, names))
+                }
+            }
+            (Kind::Pairs, Value::Pairs(p)) => {
+                if p.iter().all(|(x, y)| x.is_finite() && y.is_finite()) {
+                    Ok(())
+                } else {
+                    err("coordinates must be finite".into())
+                }
+            }
+            (Kind::Ints, Value::Ints(v)) => {
+                match v.iter().find(|&&i| !self.range.contains_int(i)) {
+                    None => Ok(()),
+                    Some(i) => err(format!(
+                        "each entry must be {}, got {i}",
+                        self.range.text(Kind::Int)
+                    )),
+                }
+            }
+            (k, v) => err(format!("must be {}, got {}", k.describe(), v.py())),
+        }
+    }
+}
+
+/// Every config key, grouped (physics, numerics, run control, outputs). The order is the
+/// order of Python's `Config` fields and of a written config file.
+pub const SCHEMA: &[ParamSpec] = &[
+    // ------------------------------------------------------------------ physics
+    ParamSpec {
+        name: "L",
+        group: Group::Physics,
+        kind: Kind::Int,
+        default: Default::Int(128),
+        range: SITES,
+        doc: "channel width in lattice sites (rows, y); walls at y = 0 and y = L",
+        engine: true,
+    },
+    ParamSpec {
+        name: "Lx",
+        group: Group::Physics,
+        kind: Kind::Int,
+        default: Default::Derived("L"),
+        range: SITES,
+        doc: "channel length in lattice sites (columns, x, periodic)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "R",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(8.0),
+        range: Range {
+            lo: excl(0.0),
+            hi: incl(1e4),
+            note: "",
+        },
+        doc: "droplet radius (lattice units)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "xi",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(2.0),
+        range: Range {
+            lo: excl(0.0),
+            hi: incl(1e4),
+            note: "",
+        },
+        doc: "interface width xi = sqrt(2 kappa / alpha) (lattice units)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "eps",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(0.05),
+        range: POSITIVE,
+        doc: "overlap repulsion strength epsilon",
+        engine: true,
+    },
+    ParamSpec {
+        name: "M",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(0.1),
+        range: POSITIVE,
+        doc: "mobility",
+        engine: true,
+    },
+    ParamSpec {
+        name: "d",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(0.5),
+        range: POSITIVE,
+        doc: "deformability d = eps / alpha",
+        engine: true,
+    },
+    ParamSpec {
+        name: "Pe",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(2.0),
+        range: NON_NEGATIVE,
+        doc: "Peclet number: vmax = Pe M eps / L",
+        engine: true,
+    },
+    ParamSpec {
+        name: "packing_fraction",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(0.67),
+        range: Range {
+            lo: excl(0.0),
+            hi: excl(0.91),
+            note: "(hexagonal close packing of discs)",
+        },
+        doc: "area fraction of the droplets (sets their number unless centers are given)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "dynamics",
+        group: Group::Physics,
+        kind: Kind::Choice(Dynamics::NAMES),
+        default: Default::Str("cahn-hilliard"),
+        range: ANY,
+        doc: "reading of the paper's dynamics (docs/model.md)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "area_constraint",
+        group: Group::Physics,
+        kind: Kind::Choice(AreaConstraint::NAMES),
+        default: Default::Str("penalty"),
+        range: ANY,
+        doc: "area control under Allen-Cahn (ignored under Cahn-Hilliard)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "mu_area",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Derived("2000 alpha (holds an isolated droplet's area within ~1%)"),
+        range: NON_NEGATIVE,
+        doc: "strength of the Allen-Cahn area penalty",
+        engine: true,
+    },
+    // ------------------------------------------------------------------ numerics
+    ParamSpec {
+        name: "dt",
+        group: Group::Numerics,
+        kind: Kind::Float,
+        default: Default::Derived(
+            "Table S1 where d is tabulated and stable, else the largest stable power of two",
+        ),
+        range: POSITIVE,
+        doc: "time step (1/n or a whole number of time units)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "L_sub",
+        group: Group::Numerics,
+        kind: Kind::Int,
+        default: Default::Derived("auto_l_sub(R, xi, Pe d): 32 for the default scene"),
+        range: SITES,
+        doc: "side of every droplet's co-moving subdomain (sites)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "subdomain_bc",
+        group: Group::Numerics,
+        kind: Kind::Choice(SubdomainBc::NAMES),
+        default: Default::Str("periodic"),
+        range: ANY,
+        doc: "boundary condition at subdomain edges that are not walls",
+        engine: true,
+    },
+    ParamSpec {
+        name: "laplacian",
+        group: Group::Numerics,
+        kind: Kind::Choice(Stencil::NAMES),
+        default: Default::Str("5pt"),
+        range: ANY,
+        doc: "Laplacian stencil",
+        engine: true,
+    },
+    ParamSpec {
+        name: "advection",
+        group: Group::Numerics,
+        kind: Kind::Choice(Advection::NAMES),
+        default: Default::Str("central2"),
+        range: ANY,
+        doc: "discretisation of the advection term",
+        engine: true,
+    },
+    ParamSpec {
+        name: "integrator",
+        group: Group::Numerics,
+        kind: Kind::Choice(Integrator::NAMES),
+        default: Default::Str("euler"),
+        range: ANY,
+        doc: "time integrator",
+        engine: true,
+    },
+    ParamSpec {
+        name: "target_error",
+        group: Group::Numerics,
+        kind: Kind::Float,
+        default: Default::Unset("dt is given or defaulted"),
+        range: Range {
+            lo: excl(0.0),
+            hi: incl(0.5),
+            note: "(relative error of <V_par>)",
+        },
+        doc: "instead of dt: choose dt on the relaxed scene to meet this error of <V_par>",
+        engine: false,
+    },
+    // ------------------------------------------------------------------ run control
+    ParamSpec {
+        name: "t_relax",
+        group: Group::RunControl,
+        kind: Kind::Float,
+        default: Default::Float(1e4),
+        range: NON_NEGATIVE,
+        doc: "relaxation at Pe = 0 before the flow starts (time units)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "t_sim",
+        group: Group::RunControl,
+        kind: Kind::Float,
+        default: Default::Float(1e5),
+        range: NON_NEGATIVE,
+        doc: "duration with the flow on (time units, a multiple of sample_every)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "sample_every",
+        group: Group::RunControl,
+        kind: Kind::Int,
+        default: Default::Int(100),
+        range: Range {
+            lo: incl(1.0),
+            hi: None,
+            note: "(time units)",
+        },
+        doc: "trajectory sample interval (time units)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "seed",
+        group: Group::RunControl,
+        kind: Kind::Int,
+        default: Default::Int(0),
+        range: Range {
+            lo: incl(0.0),
+            hi: excl(9223372036854775808.0),
+            note: "",
+        },
+        doc: "seed of the random placement",
+        engine: false,
+    },
+    ParamSpec {
+        name: "centers",
+        group: Group::RunControl,
+        kind: Kind::Pairs,
+        default: Default::Unset("random placement from seed and packing_fraction"),
+        range: ANY,
+        doc: "initial droplet centres [[x, y], ...] (sites)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "frozen",
+        group: Group::RunControl,
+        kind: Kind::Ints,
+        default: Default::Empty,
+        range: NON_NEGATIVE,
+        doc: "indices of droplets whose fields are held fixed",
+        engine: false,
+    },
+    ParamSpec {
+        name: "threads",
+        group: Group::RunControl,
+        kind: Kind::Int,
+        default: Default::Int(0),
+        range: Range {
+            lo: incl(0.0),
+            hi: incl(1024.0),
+            note: "(0 = all cores)",
+        },
+        doc: "worker threads (results do not depend on it)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "check_every",
+        group: Group::RunControl,
+        kind: Kind::Int,
+        default: Default::Int(1),
+        range: Range {
+            lo: incl(1.0),
+            hi: incl(1e6),
+            note: "(time units)",
+        },
+        doc: "interval of the health checks and the recentring (time units)",
+        engine: false,
+    },
+    // ------------------------------------------------------------------ outputs
+    ParamSpec {
+        name: "overlap_every",
+        group: Group::Outputs,
+        kind: Kind::Int,
+        default: Default::Derived("10 sample_every"),
+        range: NON_NEGATIVE,
+        doc: "overlap profiles every this many time units (0 = off)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "overlap_dy",
+        group: Group::Outputs,
+        kind: Kind::Int,
+        default: Default::Int(2),
+        range: SITES,
+        doc: "row band of the overlap profiles (sites, at most L)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "snapshot_every",
+        group: Group::Outputs,
+        kind: Kind::Int,
+        default: Default::Derived("10 sample_every"),
+        range: NON_NEGATIVE,
+        doc: "field snapshots every this many time units (0 = off)",
+        engine: false,
+    },
+    ParamSpec {
+        name: "flush_every",
+        group: Group::Outputs,
+        kind: Kind::Int,
+        default: Default::Int(100),
+        range: Range {
+            lo: incl(1.0),
+            hi: None,
+            note: "(samples)",
+        },
+        doc: "samples per written Parquet part",
+        engine: false,
+    },
+    ParamSpec {
+        name: "checkpoint_every",
+        group: Group::Outputs,
+        kind: Kind::Int,
+        default: Default::Int(0),
+        range: NON_NEGATIVE,
+        doc: "checkpoint interval (time units, 0 = off)",
+        engine: false,
+    },
+];
+
+/// The schema entry of a key. Panics on an unknown key: only for names known at compile time
+/// (use [`find_spec`] for user input).
+pub fn spec(name: &str) -> &'static ParamSpec {
+    find_spec(name).unwrap_or_else(|| panic!("no schema entry for {name:?}"))
+}
+
+/// The schema entry of a key, if there is one.
+pub fn find_spec(name: &str) -> Option<&'static ParamSpec> {
+    SCHEMA.iter().find(|s| s.name == name)
+}
+
+/// Number of [`Params`] fields.
+pub const N_ENGINE_FIELDS: usize = 17;
+
+impl Params {
+    /// Every field by its config key, in schema order. Destructures `self` without `..`, so a
+    /// new field does not compile until it is listed here (and then in the schema, which the
+    /// tests check).
+    pub fn fields(&self) -> [(&'static str, Value); N_ENGINE_FIELDS] {
+        let Params {
+            l,
+            lx,
+            r,
+            xi,
+            eps,
+            m,
+            d,
+            pe,
+            dt,
+            l_sub,
+            dynamics,
+            area_constraint,
+            mu_area,
+            subdomain_bc,
+            laplacian,
+            advection,
+            integrator,
+        } = self;
+        let int = |v: usize| Value::Int(v as i64);
+        let s = |v: &str| Value::Str(v.to_string());
+        [
+            ("L", int(*l)),
+            ("Lx", int(*lx)),
+            ("R", Value::Float(*r)),
+            ("xi", Value::Float(*xi)),
+            ("eps", Value::Float(*eps)),
+            ("M", Value::Float(*m)),
+            ("d", Value::Float(*d)),
+            ("Pe", Value::Float(*pe)),
+            ("dynamics", s(dynamics.name())),
+            ("area_constraint", s(area_constraint.name())),
+            ("mu_area", Value::Float(*mu_area)),
+            ("dt", Value::Float(*dt)),
+            ("L_sub", int(*l_sub)),
+            ("subdomain_bc", s(subdomain_bc.name())),
+            ("laplacian", s(laplacian.name())),
+            ("advection", s(advection.name())),
+            ("integrator", s(integrator.name())),
+        ]
+    }
+
+    /// Build from values looked up by config key; a missing key takes its schema default
+    /// (keys with a derived default must be given). Kinds are checked, ranges are not (that is
+    /// [`Params::validate`]).
+    pub fn from_values(get: &dyn Fn(&str) -> Option<Value>) -> Result<Params> {
+        let val = |name: &str| -> Result<Value> {
+            let sp = spec(name);
+            let v = get(name).unwrap_or_else(|| sp.default.value());
+            if v.is_none() {
+                return Err(Error::config(
+                    name,
+                    format!("must be given ({})", sp.kind.describe()),
+                ));
+            }
+            Ok(v)
+        };
+        let kind_err = |name: &str, v: &Value| {
+            Error::config(
+                name,
+                format!("must be {}, got {}", spec(name).kind.describe(), v.py()),
+            )
+        };
+        let uint = |name: &str| -> Result<usize> {
+            let v = val(name)?;
+            match v.as_i64() {
+                Some(i) if i >= 0 => Ok(i as usize),
+                Some(i) => Err(Error::config(
+                    name,
+                    format!("must be {}, got {i}", spec(name).range.text(Kind::Int)),
+                )),
+                None => Err(kind_err(name, &v)),
+            }
+        };
+        let float = |name: &str| -> Result<f64> {
+            let v = val(name)?;
+            v.as_f64().ok_or_else(|| kind_err(name, &v))
+        };
+        let text = |name: &str| -> Result<String> {
+            let v = val(name)?;
+            v.as_str()
+                .map(str::to_string)
+                .ok_or_else(|| kind_err(name, &v))
+        };
+        Ok(Params {
+            l: uint("L")?,
+            lx: uint("Lx")?,
+            r: float("R")?,
+            xi: float("xi")?,
+            eps: float("eps")?,
+            m: float("M")?,
+            d: float("d")?,
+            pe: float("Pe")?,
+            dt: float("dt")?,
+            l_sub: uint("L_sub")?,
+            dynamics: Dynamics::parse(&text("dynamics")?)?,
+            area_constraint: AreaConstraint::parse(&text("area_constraint")?)?,
+            mu_area: float("mu_area")?,
+            subdomain_bc: SubdomainBc::parse(&text("subdomain_bc")?)?,
+            laplacian: Stencil::parse(&text("laplacian")?)?,
+            advection: Advection::parse(&text("advection")?)?,
+            integrator: Integrator::parse(&text("integrator")?)?,
+        })
+    }
+}
+
+// Measured deformation of droplets in the dense scene (benchmarks/deformation.py; L = 128,
+// packing 0.67, R = 8, xi = 2, boxes of 48, one seed; results/deformation*.csv): the largest
+// half-width of the phi >= phi0/4 region about a droplet's centroid, minus its relaxed value,
+// divided by R, at Pe*d = 0.4, 1.6 (2000 time units of flow), 6.4, 12.8 (25000 units), the
+// maximum over d = 0.1, 0.5, 1.0.
+const PED: [f64; 4] = [0.4, 1.6, 6.4, 12.8];
+const GROWTH: [f64; 4] = [0.09, 0.09, 0.38, 0.42];
+
+/// Relative growth of a droplet's half-width in shear at Pe*d (measured table, linear in
+/// log2(Pe*d) between its points, extended beyond 12.8 with the slope of the last doubling).
+pub fn deformation_growth(ped: f64) -> f64 {
+    if ped <= PED[0] {
+        return GROWTH[0];
+    }
+    let lx = PED.map(f64::log2);
+    let x = ped.log2();
+    for k in 0..PED.len() - 1 {
+        if x <= lx[k + 1] {
+            let f = (x - lx[k]) / (lx[k + 1] - lx[k]);
+            return GROWTH[k] + f * (GROWTH[k + 1] - GROWTH[k]);
+        }
+    }
+    let slope = (GROWTH[3] - GROWTH[2]) / (lx[3] - lx[2]);
+    GROWTH[3] + slope * (x - lx[3])
+}
+
+/// Default subdomain side: the larger of (a) the droplet diameter plus a margin of 4 xi on
+/// each side for the interface tail (2R + 8 xi: 32 for R = 8, xi = 2), and (b) twice the
+/// sheared half-width R + xi + R g(Pe*d) (g = [`deformation_growth`]) plus 4 sites on each
+/// side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
+/// rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
+/// (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1).
+pub fn auto_l_sub(r: f64, xi: f64, ped: f64) -> usize {
+    let tail = 2.0 * r + 8.0 * xi;
+    let sheared = 2.0 * (r + xi + r * deformation_growth(ped)) + 8.0;
+    let n = (tail.max(sheared) - 1e-9).ceil().clamp(0.0, 1e15) as usize;
+    n + n % 2
+}
+
+/// A checked configuration: every key's value as given (normalised: lists of frozen indices
+/// sorted and deduplicated), the same with the derived defaults filled in, the engine's
+/// parameters and the droplet count.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// Every schema key, in schema order, as given (`Value::None` where not given).
+    pub values: Vec<(&'static str, Value)>,
+    /// The same with `Default::Derived` keys resolved (`Value::None` only for unset ones).
+    pub resolved: Vec<(&'static str, Value)>,
+    pub params: Params,
+    pub n_droplets: usize,
+}
+
+impl Resolved {
+    pub fn get(&self, name: &str) -> &Value {
+        &self.resolved[SCHEMA
+            .iter()
+            .position(|s| s.name == name)
+            .expect("schema key")]
+        .1
+    }
+}
+
+/// Check a whole configuration and resolve its derived defaults: each key's kind and range
+/// (from the schema), then the checks between keys, then the engine's own ([`Params::validate`]).
+/// `items` may omit keys (they take their defaults); an unknown key is an error.
+pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
+    for (k, _) in items {
+        if find_spec(k).is_none() {
+            return Err(Error::config(k, "unknown config key"));
+        }
+    }
+    let mut values: Vec<(&'static str, Value)> = Vec::with_capacity(SCHEMA.len());
+    for sp in SCHEMA {
+        let v = items
+            .iter()
+            .rev()
+            .find(|(k, _)| k == sp.name)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| sp.default.value());
+        let v = match (sp.kind, v) {
+            (Kind::Float, Value::Int(i)) => Value::Float(i as f64),
+            (Kind::Ints, Value::Ints(mut v)) => {
+                v.sort_unstable();
+                v.dedup();
+                Value::Ints(v)
+            }
+            (_, v) => v,
+        };
+        sp.check(&v)?;
+        values.push((sp.name, v));
+    }
+    let at =
+        |name: &str| -> &Value { &values[SCHEMA.iter().position(|s| s.name == name).unwrap()].1 };
+    let int = |name: &str| at(name).as_i64().unwrap_or(0);
+    let float = |name: &str| at(name).as_f64().unwrap_or(0.0);
+
+    // ---- between keys
+    let l = int("L");
+    let sample_every = int("sample_every");
+    let t_sim = float("t_sim");
+    if !(t_sim / sample_every as f64).fract().eq(&0.0) {
+        return Err(Error::config(
+            "t_sim",
+            format!(
+                "must be >= 0 and a multiple of sample_every = {sample_every}, got {}",
+                py_float(t_sim)
+            ),
+        ));
+    }
+    let every_default = 10 * sample_every;
+    for key in ["overlap_every", "snapshot_every", "checkpoint_every"] {
+        let v = at(key).as_i64().unwrap_or(every_default);
+        if v > 0 && v % sample_every != 0 {
+            return Err(Error::config(
+                key,
+                format!(
+                    "must be 0 (off) or a positive multiple of sample_every = {sample_every}, got {v}"
+                ),
+            ));
+        }
+    }
+    let overlap_dy = int("overlap_dy");
+    if overlap_dy > l {
+        return Err(Error::config(
+            "overlap_dy",
+            format!("must be in [1, L = {l}], got {overlap_dy}"),
+        ));
+    }
+    if let Some(te) = at("target_error").as_f64() {
+        if let Some(dt) = at("dt").as_f64() {
+            return Err(Error::config(
+                "target_error",
+                format!(
+                    "give dt or target_error, not both (dt = {}, target_error = {})",
+                    py_float(dt),
+                    py_float(te)
+                ),
+            ));
+        }
+        if !(float("Pe") > 0.0) {
+            return Err(Error::config(
+                "target_error",
+                "bounds the relative error of <V_par> and needs Pe > 0; give dt instead",
+            ));
+        }
+    }
+    let centers = match at("centers") {
+        Value::Pairs(p) => Some(p.clone()),
+        _ => None,
+    };
+    if let Some(c) = &centers {
+        if c.is_empty() {
+            return Err(Error::config(
+                "centers",
+                "must not be empty (omit it for random placement)",
+            ));
+        }
+        if let Some((i, (_, y))) = c
+            .iter()
+            .enumerate()
+            .find(|(_, (_, y))| !(0.0..=l as f64).contains(y))
+        {
+            return Err(Error::config(
+                "centers",
+                format!(
+                    "centre {i} has y = {}, must be in [0, L = {l}]",
+                    py_float(*y)
+                ),
+            ));
+        }
+    }
+
+    // ---- derived defaults
+    let (r, xi, eps, m, d, pe) = (
+        float("R"),
+        float("xi"),
+        float("eps"),
+        float("M"),
+        float("d"),
+        float("Pe"),
+    );
+    let dynamics = Dynamics::parse(at("dynamics").as_str().unwrap_or(""))?;
+    let laplacian = Stencil::parse(at("laplacian").as_str().unwrap_or(""))?;
+    let mut resolved = values.clone();
+    for (name, v) in resolved.iter_mut() {
+        if !v.is_none() {
+            continue;
+        }
+        *v = match *name {
+            "Lx" => Value::Int(l),
+            "dt" => Value::Float(default_dt(d, dynamics, eps, xi, m, laplacian.lam_max())),
+            "L_sub" => Value::Int(auto_l_sub(r, xi, pe * d) as i64),
+            "mu_area" => Value::Float(2000.0 * (eps / d)),
+            "overlap_every" | "snapshot_every" => Value::Int(every_default),
+            _ => Value::None,
+        };
+    }
+    let lookup = |name: &str| {
+        resolved
+            .iter()
+            .find(|(k, _)| *k == name)
+            .map(|(_, v)| v.clone())
+    };
+    let params = Params::from_values(&lookup)?;
+    let n_droplets = match &centers {
+        Some(c) => c.len(),
+        None => crate::sim::n_for_packing(&params, float("packing_fraction")),
+    };
+    if let Value::Ints(fr) = at("frozen") {
+        if let Some(&last) = fr.last() {
+            if last as u64 >= n_droplets as u64 {
+                return Err(Error::config(
+                    "frozen",
+                    format!("index {last} out of range 0..{}", n_droplets as i64 - 1),
+                ));
+            }
+        }
+    }
+    params.validate()?;
+    Ok(Resolved {
+        values,
+        resolved,
+        params,
+        n_droplets,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn items(kv: &[(&str, Value)]) -> Vec<(String, Value)> {
+        kv.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+    }
+
+    #[test]
+    fn every_params_field_is_in_the_schema_exactly_once() {
+        let p = Params::table_s1(128);
+        let names: Vec<&str> = p.fields().iter().map(|(k, _)| *k).collect();
+        let engine: Vec<&str> = SCHEMA.iter().filter(|s| s.engine).map(|s| s.name).collect();
+        assert_eq!(
+            names, engine,
+            "Params::fields and the schema's engine keys, in order"
+        );
+        for s in SCHEMA {
+            assert_eq!(
+                SCHEMA.iter().filter(|t| t.name == s.name).count(),
+                1,
+                "{}",
+                s.name
+            );
+            assert!(!s.doc.is_empty() && !s.doc.contains('\n'), "{}", s.name);
+        }
+        // and back: from_values(fields) is the identity
+        let f = p.fields();
+        let q = Params::from_values(&|k| f.iter().find(|(n, _)| *n == k).map(|(_, v)| v.clone()))
+            .unwrap();
+        assert_eq!(p, q);
+    }
+
+    #[test]
+    fn defaults_are_valid_and_the_default_scene_is_table_s1() {
+        for s in SCHEMA {
+            s.check(&s.default.value()).unwrap();
+        }
+        let r = resolve(&[]).unwrap();
+        assert_eq!(r.params, Params::table_s1(128).with_mu_area(2000.0 * 0.1));
+        assert_eq!(r.get("Lx"), &Value::Int(128));
+        assert_eq!(r.get("dt"), &Value::Float(0.5));
+        assert_eq!(r.get("L_sub"), &Value::Int(32));
+        assert_eq!(r.get("overlap_every"), &Value::Int(1000));
+        assert_eq!(r.get("target_error"), &Value::None);
+        assert_eq!(r.n_droplets, 55);
+        // the choices are the enums' names
+        assert_eq!(spec("integrator").kind, Kind::Choice(Integrator::NAMES));
+        for (i, n) in Integrator::NAMES.iter().enumerate() {
+            assert_eq!(Integrator::parse(n).unwrap(), Integrator::ALL[i]);
+            assert_eq!(Integrator::ALL[i].name(), *n);
+        }
+    }
+
+    #[test]
+    fn range_errors_name_the_key_and_the_range() {
+        let cases: &[(&str, Value, &str)] = &[
+            (
+                "xi",
+                Value::Float(-2.0),
+                "xi: must be in (0, 10000], got -2.0",
+            ),
+            (
+                "d",
+                Value::Float(f64::NAN),
+                "d: must be finite and > 0, got nan",
+            ),
+            (
+                "Pe",
+                Value::Float(-1.0),
+                "Pe: must be finite and >= 0, got -1.0",
+            ),
+            ("L", Value::Int(0), "L: must be in [1, 65536], got 0"),
+            (
+                "packing_fraction",
+                Value::Float(0.95),
+                "packing_fraction: must be in (0, 0.91) (hexagonal close packing of discs)",
+            ),
+            (
+                "seed",
+                Value::Int(-1),
+                "seed: must be in [0, 2**63), got -1",
+            ),
+            (
+                "threads",
+                Value::Int(2000),
+                "threads: must be in [0, 1024] (0 = all cores)",
+            ),
+            (
+                "dynamics",
+                Value::Str("ch".into()),
+                "dynamics: got 'ch', allowed: \"cahn-hilliard\"",
+            ),
+            (
+                "L",
+                Value::Str("128".into()),
+                "L: must be an integer, got '128'",
+            ),
+            (
+                "frozen",
+                Value::Ints(vec![-1]),
+                "frozen: each entry must be >= 0, got -1",
+            ),
+            (
+                "t_sim",
+                Value::Float(105.0),
+                "t_sim: must be >= 0 and a multiple of sample_every",
+            ),
+            (
+                "frozen",
+                Value::Ints(vec![400]),
+                "frozen: index 400 out of range 0..54",
+            ),
+            ("L_sub", Value::Int(12), "L_sub: must be >= 2R + 4xi = 24"),
+            (
+                "dt",
+                Value::Float(2.0),
+                "dt: 2 exceeds the explicit stability bound",
+            ),
+            ("bogus", Value::Int(1), "bogus: unknown config key"),
+        ];
+        for (k, v, needle) in cases {
+            let e = resolve(&items(&[(k, v.clone())])).unwrap_err();
+            let msg = e.to_string();
+            assert!(msg.contains(needle), "{k}: {msg}");
+            assert!(!msg.contains('\n'));
+            assert_eq!(e, Error::config(k, msg.split_once(": ").unwrap().1), "{k}");
+        }
+        let e = resolve(&items(&[
+            ("target_error", Value::Float(1e-3)),
+            ("dt", Value::Float(0.5)),
+        ]))
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("target_error: give dt or target_error"),
+            "{e}"
+        );
+        // the engine's own check uses the same table
+        let mut p = Params::table_s1(128);
+        p.r = -1.0;
+        assert!(p
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("R: must be in (0, 10000]"));
+    }
+
+    #[test]
+    fn python_style_numbers() {
+        assert_eq!(py_float(-2.0), "-2.0");
+        assert_eq!(py_float(1e-5), "1e-05");
+        assert_eq!(py_float(1e20), "1e+20");
+        assert_eq!(py_float(1.5e16), "1.5e+16");
+        assert_eq!(py_float(1e15), "1000000000000000.0");
+        assert_eq!(py_float(0.0001), "0.0001");
+        assert_eq!(py_float(f64::INFINITY), "inf");
+        assert_eq!(bound_text(9223372036854775808.0), "2**63");
+        assert_eq!(bound_text(65536.0), "65536");
+        assert_eq!(bound_text(0.91), "0.91");
+    }
+
+    #[test]
+    fn auto_l_sub_matches_the_measured_table() {
+        assert_eq!(auto_l_sub(8.0, 2.0, 1.0), 32);
+        assert_eq!(auto_l_sub(8.0, 2.0, 12.8), 36);
+        assert_eq!(deformation_growth(0.1), 0.09);
+    }
+
+    impl Params {
+        fn with_mu_area(mut self, v: f64) -> Self {
+            self.mu_area = v;
+            self
+        }
     }
 }
