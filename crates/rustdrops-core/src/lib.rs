@@ -3,10 +3,12 @@
 //! co-moving subdomain, advected by a Poiseuille flow, repelling by overlap).
 //!
 //! Modules: `params` (the parameter schema: every config key's kind, range, default and
-//! doc; the engine's parameters, their derived quantities and checks), `subdomain` (one droplet's box,
+//! doc; the engine's parameters, their derived quantities and checks), `checkpoint` (the
+//! versioned checkpoint header), `subdomain` (one droplet's box,
 //! boundary conditions, recentring, moments), `kernel` (chemical potential, dynamics, explicit
 //! update), `sim` (the time loop, the shared h field, sampling, checkpoints).
 
+pub mod checkpoint;
 pub mod error;
 pub mod etd;
 pub mod imex;
