@@ -796,20 +796,17 @@ impl Simulation {
     /// Full state as bytes (fields, box positions, clocks) for checkpoints.
     pub fn to_bytes(&self) -> Vec<u8> {
         let geo = self.geom;
-        let mut out = Vec::with_capacity(64 + self.n() * (17 + 8 * geo.w * geo.h));
-        out.extend_from_slice(b"RDCK0001");
-        let fp = format!("{:?}", self.params);
-        out.extend_from_slice(&(fp.len() as u64).to_le_bytes());
-        out.extend_from_slice(fp.as_bytes());
-        for v in [
-            self.n() as u64,
-            geo.w as u64,
-            geo.h as u64,
-            self.step,
-            self.relax_steps,
-        ] {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
+        let mut out = crate::checkpoint::encode_header(
+            &self.params,
+            &[
+                ("n", self.n() as u64),
+                ("box_w", geo.w as u64),
+                ("box_h", geo.h as u64),
+                ("step", self.step),
+                ("relax_steps", self.relax_steps),
+            ],
+        );
+        out.reserve(self.n() * (17 + 8 * geo.w * geo.h));
         for b in &self.boxes {
             out.extend_from_slice(&b.ox.to_le_bytes());
             out.extend_from_slice(&b.oy.to_le_bytes());
@@ -838,30 +835,26 @@ impl Simulation {
 
     fn load_bytes_impl(&mut self, data: &[u8], strict: bool) -> Result<()> {
         let bad = |m: &str| Error::Checkpoint(m.to_string());
-        let mut pos = 0usize;
+        let (hdr, used) = crate::checkpoint::decode_header(data)?;
+        if strict {
+            hdr.check_params(&self.params)?;
+        }
+        let mut pos = used;
         let mut take = |n: usize| -> Result<&[u8]> {
             let s = data.get(pos..pos + n).ok_or_else(|| bad("truncated"))?;
             pos += n;
             Ok(s)
         };
-        if take(8)? != b"RDCK0001" {
-            return Err(bad("not a rustdrops checkpoint (bad magic)"));
-        }
         let u64_of = |s: &[u8]| u64::from_le_bytes(s.try_into().unwrap());
-        let fplen = u64_of(take(8)?) as usize;
-        let fp = take(fplen)?;
-        if strict && fp != format!("{:?}", self.params).as_bytes() {
-            return Err(bad("written with different parameters"));
-        }
-        let n = u64_of(take(8)?) as usize;
-        let w = u64_of(take(8)?) as usize;
-        let h = u64_of(take(8)?) as usize;
+        let n = hdr.run_field("n")? as usize;
+        let w = hdr.run_field("box_w")? as usize;
+        let h = hdr.run_field("box_h")? as usize;
         let geo = self.geom;
         if n != self.n() || w != geo.w || h != geo.h {
             return Err(bad("droplet count or subdomain size differs"));
         }
-        let step = u64_of(take(8)?);
-        let relax = u64_of(take(8)?);
+        let step = hdr.run_field("step")?;
+        let relax = hdr.run_field("relax_steps")?;
         let mut boxes = self.boxes.clone();
         for b in boxes.iter_mut() {
             b.ox = u64_of(take(8)?) as i64;
