@@ -1464,7 +1464,7 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
     let l = int("L");
     let sample_every = int("sample_every");
     let t_sim = float("t_sim");
-    if !(t_sim / sample_every as f64).fract().eq(&0.0) {
+    if (t_sim / sample_every as f64).fract() != 0.0 {
         return Err(Error::config(
             "t_sim",
             format!(
@@ -1503,7 +1503,7 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
                 ),
             ));
         }
-        if !(float("Pe") > 0.0) {
+        if float("Pe") <= 0.0 {
             return Err(Error::config(
                 "target_error",
                 "bounds the relative error of <V_par> and needs Pe > 0; give dt instead",

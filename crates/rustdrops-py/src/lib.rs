@@ -12,14 +12,12 @@ use arrow_schema::{DataType, Field, Schema};
 use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString};
 use pyo3_arrow::PyRecordBatch;
 
 use rustdrops_core as core;
-use rustdrops_core::{
-    Advection, AreaConstraint, Dynamics, Error, InitSpec, Integrator, Params, SampleSpec, Stencil,
-    SubdomainBc,
-};
+use rustdrops_core::params::{Kind, Value, SCHEMA};
+use rustdrops_core::{Dynamics, Error, InitSpec, Params, SampleSpec, Stencil};
 
 fn raise(py: Python<'_>, e: Error) -> PyErr {
     let (name, key) = match &e {
@@ -40,52 +38,212 @@ fn raise(py: Python<'_>, e: Error) -> PyErr {
     built.unwrap_or_else(|_| PyRuntimeError::new_err(msg))
 }
 
-fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T> {
-    let v = d
-        .get_item(key)?
-        .ok_or_else(|| PyRuntimeError::new_err(format!("internal: missing key {key}")))?;
-    v.extract::<T>()
-        .map_err(|_| PyRuntimeError::new_err(format!("internal: key {key} has the wrong type")))
+/// A config value from Python, converted by the key's schema kind (the messages name the key
+/// and read as Python would print the value).
+fn value_from_py(
+    py: Python<'_>,
+    sp: &core::params::ParamSpec,
+    obj: &Bound<'_, PyAny>,
+) -> PyResult<Value> {
+    let key = sp.name;
+    let fail = |msg: String| raise(py, Error::config(key, msg));
+    let repr = |o: &Bound<'_, PyAny>| {
+        o.repr()
+            .map(|r| r.to_string())
+            .unwrap_or_else(|_| "?".into())
+    };
+    if obj.is_none() {
+        return Ok(Value::None);
+    }
+    let is_bool = obj.is_instance_of::<PyBool>();
+    let is_text = obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>();
+    let int_of = |o: &Bound<'_, PyAny>| -> Option<i64> {
+        if o.is_instance_of::<PyBool>() {
+            return None;
+        }
+        if o.is_instance_of::<PyFloat>() {
+            let f: f64 = o.extract().ok()?;
+            return (f.is_finite() && f.fract() == 0.0 && f.abs() < 9.2e18).then_some(f as i64);
+        }
+        o.extract::<i64>().ok()
+    };
+    match sp.kind {
+        Kind::Int => match int_of(obj) {
+            Some(i) => Ok(Value::Int(i)),
+            None if !is_bool && obj.is_instance_of::<PyInt>() => Err(fail(format!(
+                "must be an integer below 2**63 in magnitude, got {}",
+                repr(obj)
+            ))),
+            None => Err(fail(format!("must be an integer, got {}", repr(obj)))),
+        },
+        Kind::Float => match (is_bool || is_text, obj.extract::<f64>()) {
+            (false, Ok(x)) => Ok(Value::Float(x)),
+            _ => Err(fail(format!("must be a number, got {}", repr(obj)))),
+        },
+        Kind::Choice(_) => match obj.extract::<String>() {
+            Ok(t) if obj.is_instance_of::<PyString>() => Ok(Value::Str(t)),
+            _ => Err(fail(format!("must be a string, got {}", repr(obj)))),
+        },
+        Kind::Pairs => {
+            let bad = || fail("must be a list of [x, y] pairs".into());
+            if is_text {
+                return Err(bad());
+            }
+            let mut out = Vec::new();
+            for item in obj.try_iter().map_err(|_| bad())? {
+                let item = item.map_err(|_| bad())?;
+                if item.is_instance_of::<PyString>() || item.len().ok() != Some(2) {
+                    return Err(bad());
+                }
+                let c = |i: usize| -> PyResult<f64> {
+                    item.get_item(i)
+                        .and_then(|v| v.extract::<f64>())
+                        .map_err(|_| bad())
+                };
+                out.push((c(0)?, c(1)?));
+            }
+            Ok(Value::Pairs(out))
+        }
+        Kind::Ints => {
+            if is_text {
+                return Err(fail("must be a list of droplet indices".into()));
+            }
+            let it = obj
+                .try_iter()
+                .map_err(|_| fail("must be a list of droplet indices".into()))?;
+            let mut out = Vec::new();
+            for item in it {
+                let item = item?;
+                let i = (!item.is_instance_of::<PyFloat>())
+                    .then(|| int_of(&item))
+                    .flatten()
+                    .ok_or_else(|| fail("must be a list of integers".into()))?;
+                out.push(i);
+            }
+            Ok(Value::Ints(out))
+        }
+    }
 }
 
-fn params_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Params> {
-    fn e<T>(py: Python<'_>, r: core::Result<T>) -> PyResult<T> {
-        r.map_err(|e| raise(py, e))
-    }
-    Ok(Params {
-        l: get(d, "L")?,
-        lx: get(d, "Lx")?,
-        r: get(d, "R")?,
-        xi: get(d, "xi")?,
-        eps: get(d, "eps")?,
-        m: get(d, "M")?,
-        d: get(d, "d")?,
-        pe: get(d, "Pe")?,
-        dt: get(d, "dt")?,
-        l_sub: get(d, "L_sub")?,
-        dynamics: e(py, Dynamics::parse(&get::<String>(d, "dynamics")?))?,
-        area_constraint: e(
-            py,
-            AreaConstraint::parse(&get::<String>(d, "area_constraint")?),
-        )?,
-        mu_area: get(d, "mu_area")?,
-        subdomain_bc: e(py, SubdomainBc::parse(&get::<String>(d, "subdomain_bc")?))?,
-        laplacian: e(py, Stencil::parse(&get::<String>(d, "laplacian")?))?,
-        advection: e(py, Advection::parse(&get::<String>(d, "advection")?))?,
-        // optional (default "euler"), so that dicts written before the key existed still work
-        integrator: match d.get_item("integrator")? {
-            Some(v) => e(
-                py,
-                Integrator::parse(&v.extract::<String>().map_err(|_| {
-                    PyRuntimeError::new_err("internal: key integrator has the wrong type")
-                })?),
-            )?,
-            None => Integrator::Euler,
-        },
+fn value_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::None => py.None().into_bound(py),
+        Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(x) => x.into_pyobject(py)?.into_any(),
+        Value::Str(t) => t.into_pyobject(py)?.into_any(),
+        Value::Pairs(p) => PyList::new(py, p.iter().map(|&(x, y)| (x, y)))?.into_any(),
+        Value::Ints(v) => PyList::new(py, v)?.into_any(),
     })
 }
 
-/// Validate the physical parameters; returns derived quantities.
+fn values_dict<'py>(py: Python<'py>, vals: &[(&str, Value)]) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    for (k, v) in vals {
+        out.set_item(k, value_to_py(py, v)?)?;
+    }
+    Ok(out)
+}
+
+/// The engine parameters from a dict keyed by config name (e.g. `Config.engine_params()`);
+/// kinds are checked, ranges are not. Keys with a constant default may be omitted.
+fn params_from(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Params> {
+    let mut vals: Vec<(&str, Value)> = Vec::new();
+    for sp in SCHEMA.iter().filter(|s| s.engine) {
+        if let Some(obj) = d.get_item(sp.name)? {
+            vals.push((sp.name, value_from_py(py, sp, &obj)?));
+        }
+    }
+    let lookup = |k: &str| {
+        vals.iter()
+            .find(|(n, _)| *n == k)
+            .map(|(_, v)| v.clone())
+            .filter(|v| !v.is_none())
+    };
+    Params::from_values(&lookup).map_err(|e| raise(py, e))
+}
+
+/// The schema of every config key (one dict per key, in order): name, group, kind ("int",
+/// "float", "str", "pairs", "ints"), choices, default (None if optional), default_rule (how an
+/// optional key is derived, or what leaving it out means), derived, optional, range (the text
+/// of the error messages), lo / lo_inclusive / hi / hi_inclusive, doc, engine (a field of the
+/// engine's parameters).
+#[pyfunction]
+fn param_schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    use core::params::Default as D;
+    let out = PyList::empty(py);
+    for sp in SCHEMA {
+        let d = PyDict::new(py);
+        d.set_item("name", sp.name)?;
+        d.set_item("group", sp.group.name())?;
+        d.set_item("kind", sp.kind.name())?;
+        match sp.kind {
+            Kind::Choice(names) => d.set_item("choices", PyList::new(py, names)?)?,
+            _ => d.set_item("choices", py.None())?,
+        }
+        d.set_item("default", value_to_py(py, &sp.default.value())?)?;
+        let rule = match sp.default {
+            D::Derived(r) | D::Unset(r) => Some(r),
+            _ => None,
+        };
+        d.set_item("default_rule", rule)?;
+        d.set_item("derived", matches!(sp.default, D::Derived(_)))?;
+        d.set_item("optional", sp.default.optional())?;
+        let has_range = sp.range.lo.is_some() || sp.range.hi.is_some();
+        d.set_item("range", has_range.then(|| sp.range.text(sp.kind)))?;
+        d.set_item("lo", sp.range.lo.map(|b| b.value))?;
+        d.set_item("lo_inclusive", sp.range.lo.map(|b| b.inclusive))?;
+        d.set_item("hi", sp.range.hi.map(|b| b.value))?;
+        d.set_item("hi_inclusive", sp.range.hi.map(|b| b.inclusive))?;
+        d.set_item("doc", sp.doc)?;
+        d.set_item("engine", sp.engine)?;
+        out.append(d)?;
+    }
+    Ok(out)
+}
+
+/// Check a whole configuration (every key's kind and range, the checks between keys and the
+/// engine's) and resolve its derived defaults. Returns a dict: "values" (every key as given,
+/// normalised), "resolved" (derived defaults filled in), "engine" (the engine's parameters)
+/// and "derived" (alpha, kappa, ..., n_droplets).
+#[pyfunction]
+fn resolve_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut items: Vec<(String, Value)> = Vec::with_capacity(config.len());
+    for (k, obj) in config.iter() {
+        let key: String = k.extract()?;
+        let sp = core::params::find_spec(&key)
+            .ok_or_else(|| raise(py, Error::config(&key, "unknown config key")))?;
+        items.push((key, value_from_py(py, sp, &obj)?));
+    }
+    let r = core::params::resolve(&items).map_err(|e| raise(py, e))?;
+    let out = PyDict::new(py);
+    out.set_item("values", values_dict(py, &r.values)?)?;
+    out.set_item("resolved", values_dict(py, &r.resolved)?)?;
+    out.set_item("engine", values_dict(py, &r.params.fields())?)?;
+    let der = derived(py, &r.params)?;
+    der.set_item("n_droplets", r.n_droplets)?;
+    out.set_item("derived", der)?;
+    Ok(out)
+}
+
+/// Default subdomain side for R, xi and Pe*d (measured deformation table; see
+/// `rustdrops_core::params::auto_l_sub`).
+#[pyfunction]
+#[pyo3(name = "auto_l_sub", signature = (r, xi, ped = 0.0))]
+fn auto_l_sub_py(r: f64, xi: f64, ped: f64) -> usize {
+    core::params::auto_l_sub(r, xi, ped)
+}
+
+/// Relative growth of a droplet's half-width in shear at Pe*d (measured).
+#[pyfunction]
+#[pyo3(name = "deformation_growth")]
+fn deformation_growth_py(ped: f64) -> f64 {
+    core::params::deformation_growth(ped)
+}
+
+/// Validate the engine parameters (a dict keyed by config name); returns derived quantities.
 #[pyfunction]
 fn validate<'py>(py: Python<'py>, params: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from(py, params)?;
@@ -440,6 +598,10 @@ fn batch<'py>(py: Python<'py>, cols: Vec<(Field, ArrayRef)>) -> PyResult<Bound<'
 fn _rustdrops(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Engine>()?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(param_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(resolve_config, m)?)?;
+    m.add_function(wrap_pyfunction!(auto_l_sub_py, m)?)?;
+    m.add_function(wrap_pyfunction!(deformation_growth_py, m)?)?;
     m.add_function(wrap_pyfunction!(stability_bound, m)?)?;
     m.add_function(wrap_pyfunction!(default_dt, m)?)?;
     m.add_function(wrap_pyfunction!(n_for_packing, m)?)?;
