@@ -33,8 +33,8 @@ def small(**kw) -> Config:
     [
         ("d", 0.0, "d: must be finite and > 0"),
         ("d", float("nan"), "d: must be finite"),
-        ("R", -1.0, "R: must be finite and > 0"),
-        ("xi", 0.0, "xi: must be finite and > 0"),
+        ("R", -1.0, "R: must be in (0, 10000], got -1.0"),
+        ("xi", 0.0, "xi: must be in (0, 10000], got 0.0"),
         ("eps", -0.1, "eps: must be finite and > 0"),
         ("M", 0.0, "M: must be finite and > 0"),
         ("packing_fraction", 0.95, "packing_fraction: must be in (0, 0.91)"),
@@ -95,7 +95,7 @@ def test_cli_subprocess_exit_code_and_no_traceback(tmp_path: Path) -> None:
     p = subprocess.run([sys.executable, "-m", "rustdrops.cli", "run", "--set", "xi=-2",
                         "--out", str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 2
-    assert p.stderr.strip() == "error: xi: must be finite and > 0, got -2.0"
+    assert p.stderr.strip() == "error: xi: must be in (0, 10000], got -2.0"
 
 
 # ---------------------------------------------------------------- property-based config checks

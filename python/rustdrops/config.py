@@ -1,14 +1,23 @@
-"""The run configuration: the paper's parameters (Table S1) plus run control, validated on
-construction, round-tripping to TOML with the same keys."""
+"""The run configuration: the paper's parameters (Table S1) plus numerics, run control and
+outputs, validated on construction, round-tripping to TOML with the same keys.
+
+Every key -- its name, group, kind, default, range and one-line doc -- is defined once, in the
+engine (``crates/rustdrops-core/src/params.rs``, ``SCHEMA``) and read here through
+``_rustdrops.param_schema()``: :class:`Config` is generated from that table, and its checks,
+derived defaults (``Lx``, ``dt``, ``L_sub``, ``mu_area``, ...) and derived quantities (alpha,
+kappa, V, ...) are computed by the engine (``_rustdrops.resolve_config``). Nothing here lists
+keys, kinds or ranges.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
-import math
 import tomllib
-from dataclasses import dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import tomli_w
@@ -16,332 +25,185 @@ import tomli_w
 from . import _rustdrops
 from .errors import ConfigError
 
-DYNAMICS = ("cahn-hilliard", "allen-cahn")
-AREA_CONSTRAINTS = ("penalty", "lagrange", "none")
-SUBDOMAIN_BCS = ("periodic", "noflux", "dirichlet")
-LAPLACIANS = ("5pt", "9pt")
-ADVECTIONS = ("central2", "central4")
-INTEGRATORS = ("euler", "imex", "imex2", "etd1", "etdrk2")
+GROUPS = ("physics", "numerics", "run_control", "outputs")
 
 
-# Measured deformation of droplets in the dense scene (benchmarks/deformation.py; L = 128,
-# packing 0.67, R = 8, xi = 2, boxes of 48, one seed; results/deformation*.csv): the largest
-# half-width of the phi >= phi0/4 region about a droplet's centroid, minus its relaxed value,
-# divided by R, at Pe*d = 0.4, 1.6 (2000 time units of flow), 6.4, 12.8 (25000 units), the
-# maximum over d = 0.1, 0.5, 1.0.
-_PED = (0.4, 1.6, 6.4, 12.8)
-_GROWTH = (0.09, 0.09, 0.38, 0.42)
+@dataclass(frozen=True)
+class ParamSpec:
+    """One config key as the engine defines it (see ``_rustdrops.param_schema``)."""
+
+    name: str
+    group: str
+    kind: str  # "int", "float", "str", "pairs", "ints"
+    choices: tuple[str, ...] | None
+    default: Any  # None for optional keys
+    default_rule: str | None  # how an optional key is derived, or what leaving it out means
+    derived: bool  # an optional key the engine resolves (Lx, dt, L_sub, ...)
+    optional: bool
+    range: str | None  # as the error messages say it, e.g. "in (0, 0.91) (...)"
+    doc: str
+    engine: bool  # a field of the engine's parameters
+
+    @classmethod
+    def from_engine(cls, d: Mapping[str, Any]) -> ParamSpec:
+        ch = d["choices"]
+        return cls(name=d["name"], group=d["group"], kind=d["kind"],
+                   choices=None if ch is None else tuple(ch), default=d["default"],
+                   default_rule=d["default_rule"], derived=d["derived"],
+                   optional=d["optional"], range=d["range"], doc=d["doc"], engine=d["engine"])
+
+
+#: Every config key, in order, keyed by name.
+SCHEMA: Mapping[str, ParamSpec] = MappingProxyType(
+    {s.name: s for s in map(ParamSpec.from_engine, _rustdrops.param_schema())})
+assert tuple(dict.fromkeys(s.group for s in SCHEMA.values())) == GROUPS
+
+_TYPES: dict[str, Any] = {"int": int, "float": float, "str": str,
+                          "pairs": list[tuple[float, float]], "ints": list[int]}
+
+
+def kind_of(key: str) -> str | None:
+    """The schema kind of a key ("int", "float", "str", "pairs", "ints"), None if unknown."""
+    s = SCHEMA.get(key)
+    return None if s is None else s.kind
+
+
+def group_keys(group: str) -> tuple[str, ...]:
+    """The keys of one group (``physics``, ``numerics``, ``run_control``, ``outputs``)."""
+    if group not in GROUPS:
+        raise ValueError(f"unknown group {group!r}, one of {GROUPS}")
+    return tuple(k for k, s in SCHEMA.items() if s.group == group)
 
 
 def deformation_growth(Ped: float) -> float:
-    """Relative growth of a droplet's half-width in shear at Pe*d (measured table, linear in
-    log2(Pe*d) between its points, extended beyond 12.8 with the slope of the last doubling)."""
-    if Ped <= _PED[0]:
-        return _GROWTH[0]
-    lx = [math.log2(p) for p in _PED]
-    x = math.log2(Ped)
-    for k in range(len(_PED) - 1):
-        if x <= lx[k + 1]:
-            f = (x - lx[k]) / (lx[k + 1] - lx[k])
-            return _GROWTH[k] + f * (_GROWTH[k + 1] - _GROWTH[k])
-    slope = (_GROWTH[-1] - _GROWTH[-2]) / (lx[-1] - lx[-2])
-    return _GROWTH[-1] + slope * (x - lx[-1])
+    """Relative growth of a droplet's half-width in shear at Pe*d (measured table; the engine's
+    ``params::deformation_growth``)."""
+    return _rustdrops.deformation_growth(float(Ped))
 
 
 def auto_l_sub(R: float, xi: float, Ped: float = 0.0) -> int:
-    """Default subdomain side: the larger of (a) the droplet diameter plus a margin of 4 xi on
-    each side for the interface tail (2R + 8 xi: 32 for R = 8, xi = 2), and (b) twice the
-    sheared half-width R + xi + R g(Pe*d) (g = ``deformation_growth``) plus 4 sites on each
-    side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
-    rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
-    (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1)."""
-    tail = 2 * R + 8 * xi
-    sheared = 2 * (R + xi + R * deformation_growth(Ped)) + 8
-    n = math.ceil(max(tail, sheared) - 1e-9)
-    return n + (n % 2)
+    """Default subdomain side (the engine's ``params::auto_l_sub``): the larger of 2R + 8 xi and
+    twice the sheared half-width measured at Pe*d plus 8 sites, rounded up to even; 32 for the
+    default scene, 34-36 above Pe*d of about 4."""
+    return _rustdrops.auto_l_sub(float(R), float(xi), float(Ped))
 
 
-@dataclass
-class Config:
-    """All parameters of one run. Keys follow the paper's symbols.
+def _unknown(key: str) -> ConfigError:
+    close = difflib.get_close_matches(key, list(SCHEMA), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return ConfigError(f"{key}: unknown config key{hint}", key)
 
-    ``None`` means "derive it": ``Lx = L``, ``dt`` from Table S1 (or the largest stable power of
-    two for an untabulated ``d``), ``L_sub`` from ``auto_l_sub(R, xi, Pe * d)``. ``target_error``
-    (instead of ``dt``) makes ``run`` choose dt on the relaxed scene so that the estimated
-    relative time error of <V_par> is at most this (``rustdrops.timestep``).
-    """
 
-    # --- channel and droplets (Table S1)
-    L: int = 128
-    Lx: int | None = None
-    R: float = 8.0
-    xi: float = 2.0
-    eps: float = 0.05
-    M: float = 0.1
-    d: float = 0.5
-    Pe: float = 2.0
-    packing_fraction: float = 0.67
-    # --- numerics
-    dt: float | None = None
-    L_sub: int | None = None
-    dynamics: str = "cahn-hilliard"
-    area_constraint: str = "penalty"
-    mu_area: float | None = None
-    subdomain_bc: str = "periodic"
-    laplacian: str = "5pt"
-    advection: str = "central2"
-    integrator: str = "euler"
-    target_error: float | None = None
-    # --- run control (time units)
-    t_relax: float = 1e4
-    t_sim: float = 1e5
-    sample_every: int = 100
-    seed: int = 0
-    centers: list[tuple[float, float]] | None = None
-    frozen: list[int] = field(default_factory=list)
-    threads: int = 0
-    check_every: int = 1
-    # --- outputs
-    overlap_every: int | None = None
-    overlap_dy: int = 2
-    snapshot_every: int | None = None
-    flush_every: int = 100
-    checkpoint_every: int = 0
+class _Group:
+    """A read-only view of one group's keys (``cfg.physics.d``)."""
+
+    __slots__ = ("_name", "_values")
+
+    def __init__(self, name: str, values: dict[str, Any]) -> None:
+        object.__setattr__(self, "_name", name)
+        object.__setattr__(self, "_values", values)
+
+    def __getattr__(self, key: str) -> Any:
+        try:
+            return self._values[key]
+        except KeyError:
+            raise AttributeError(f"{self._name} has no key {key!r}") from None
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        raise dataclasses.FrozenInstanceError(f"cannot assign to {self._name}.{key}")
+
+    def keys(self) -> tuple[str, ...]:
+        return tuple(self._values)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self._values)
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{k}={v!r}" for k, v in self._values.items())
+        return f"{self._name}({inner})"
+
+
+class _ConfigBase:
+    """Behaviour of :class:`Config`; the fields come from the engine's schema."""
+
+    # set in __post_init__ (declared fields, not in __init__, compare or repr)
+    derived: Mapping[str, Any]
+    resolved: Mapping[str, Any]
+    _engine: Mapping[str, Any]
 
     def __post_init__(self) -> None:
-        self._check_types()
-        self._check_ranges()
-
-    # ------------------------------------------------------------------ checks
-    def _check_types(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            kind = _KINDS[f.name]
-            optional = f.name in _OPTIONAL
-            if v is None:
-                if optional:
-                    continue
-                raise ConfigError(f"{f.name}: must be given ({_DESC[kind]})", f.name)
-            if kind == "int":
-                if isinstance(v, bool) or not isinstance(v, int):
-                    if isinstance(v, float) and v.is_integer() and math.isfinite(v):
-                        v = int(v)
-                        setattr(self, f.name, v)
-                    else:
-                        raise ConfigError(f"{f.name}: must be an integer, got {v!r}", f.name)
-                if abs(v) > 2**62:
-                    raise ConfigError(f"{f.name}: must be below 2**62 in magnitude, got {v}",
-                                      f.name)
-            elif kind == "float":
-                if isinstance(v, bool) or not isinstance(v, int | float):
-                    raise ConfigError(f"{f.name}: must be a number, got {v!r}", f.name)
-                setattr(self, f.name, float(v))
-                if not math.isfinite(float(v)):
-                    raise ConfigError(f"{f.name}: must be finite, got {v}", f.name)
-            elif kind == "str":
-                if not isinstance(v, str):
-                    raise ConfigError(f"{f.name}: must be a string, got {v!r}", f.name)
-            elif kind == "centers":
-                try:
-                    pts = [(float(p[0]), float(p[1])) for p in v]
-                    bad = any(len(p) != 2 for p in v)
-                except (TypeError, ValueError, IndexError, KeyError):
-                    bad = True
-                if bad or isinstance(v, str | bytes):
-                    raise ConfigError("centers: must be a list of [x, y] pairs", "centers")
-                if not all(math.isfinite(c) for p in pts for c in p):
-                    raise ConfigError("centers: coordinates must be finite", "centers")
-                self.centers = pts
-            elif kind == "intlist":
-                if isinstance(v, str | bytes) or not hasattr(v, "__iter__"):
-                    raise ConfigError("frozen: must be a list of droplet indices", "frozen")
-                vals = list(v)
-                if not all(isinstance(i, int) and not isinstance(i, bool) for i in vals):
-                    raise ConfigError("frozen: must be a list of integers", "frozen")
-                if any(i < 0 for i in vals):
-                    raise ConfigError("frozen: indices must be >= 0", "frozen")
-                self.frozen = sorted(set(vals))
-
-    def _check_ranges(self) -> None:
-        # checks that must precede anything derived (divisions, unsigned engine types)
-        for key in ("R", "xi", "eps", "M", "d"):
-            v = getattr(self, key)
-            if not v > 0:
-                raise ConfigError(f"{key}: must be finite and > 0, got {v}", key)
-        for key in ("R", "xi"):
-            v = getattr(self, key)
-            if v > 1e4:
-                raise ConfigError(f"{key}: must be <= 1e4 lattice units, got {v}", key)
-        for key in ("L", "Lx", "L_sub"):
-            v = getattr(self, key)
-            if v is not None and not 1 <= v <= 65536:
-                raise ConfigError(f"{key}: must be in [1, 65536], got {v}", key)
-        if self.Pe < 0:
-            raise ConfigError(f"Pe: must be finite and >= 0, got {self.Pe}", "Pe")
-        for key, allowed in (
-            ("dynamics", DYNAMICS),
-            ("area_constraint", AREA_CONSTRAINTS),
-            ("subdomain_bc", SUBDOMAIN_BCS),
-            ("laplacian", LAPLACIANS),
-            ("advection", ADVECTIONS),
-            ("integrator", INTEGRATORS),
-        ):
-            v = getattr(self, key)
-            if v not in allowed:
-                alts = ", ".join(f'"{a}"' for a in allowed)
-                raise ConfigError(f"{key}: got {v!r}, allowed: {alts}", key)
-        if not 0.0 < self.packing_fraction < 0.91:
-            raise ConfigError(
-                f"packing_fraction: must be in (0, 0.91) (hexagonal close packing of discs), "
-                f"got {self.packing_fraction}",
-                "packing_fraction",
-            )
-        if self.t_relax < 0:
-            raise ConfigError(f"t_relax: must be >= 0, got {self.t_relax}", "t_relax")
-        if self.sample_every < 1:
-            raise ConfigError(
-                f"sample_every: must be a whole number of time units >= 1, got {self.sample_every}",
-                "sample_every",
-            )
-        if self.t_sim < 0 or not float(self.t_sim / self.sample_every).is_integer():
-            raise ConfigError(
-                f"t_sim: must be >= 0 and a multiple of sample_every = {self.sample_every}, "
-                f"got {self.t_sim}",
-                "t_sim",
-            )
-        if self.seed < 0 or self.seed >= 2**63:
-            raise ConfigError(f"seed: must be in [0, 2**63), got {self.seed}", "seed")
-        if not 1 <= self.check_every <= 1_000_000:
-            raise ConfigError(f"check_every: must be in [1, 1000000] time units, got "
-                              f"{self.check_every}", "check_every")
-        if not 0 <= self.threads <= 1024:
-            raise ConfigError(f"threads: must be in [0, 1024] (0 = all cores), got {self.threads}",
-                              "threads")
-        for key in ("overlap_every", "snapshot_every", "checkpoint_every"):
-            v = getattr(self, key + "_") if key != "checkpoint_every" else self.checkpoint_every
-            if v < 0 or (v > 0 and v % self.sample_every):
-                raise ConfigError(
-                    f"{key}: must be 0 (off) or a positive multiple of sample_every = "
-                    f"{self.sample_every}, got {v}",
-                    key,
-                )
-        if not 1 <= self.overlap_dy <= self.L:
-            raise ConfigError(f"overlap_dy: must be in [1, L = {self.L}], got {self.overlap_dy}",
-                              "overlap_dy")
-        if self.flush_every < 1:
-            raise ConfigError(f"flush_every: must be >= 1 sample, got {self.flush_every}",
-                              "flush_every")
-        if self.d <= 0:
-            raise ConfigError(f"d: must be finite and > 0, got {self.d}", "d")
-        if self.mu_area is not None and self.mu_area < 0:
-            raise ConfigError(f"mu_area: must be >= 0, got {self.mu_area}", "mu_area")
-        if self.dt is not None and self.dt <= 0:
-            raise ConfigError(f"dt: must be > 0, got {self.dt}", "dt")
-        if self.target_error is not None:
-            if not 0 < self.target_error <= 0.5:
-                raise ConfigError(f"target_error: must be in (0, 0.5] (relative error of "
-                                  f"<V_par>), got {self.target_error}", "target_error")
-            if self.dt is not None:
-                raise ConfigError(f"target_error: give dt or target_error, not both (dt = "
-                                  f"{self.dt})", "target_error")
-            if not self.Pe > 0:
-                raise ConfigError("target_error: bounds the relative error of <V_par> and needs "
-                                  "Pe > 0; give dt instead", "target_error")
-        if self.L_sub is not None and self.L_sub < 1:
-            raise ConfigError(f"L_sub: must be >= 1, got {self.L_sub}", "L_sub")
-        if self.centers is not None and len(self.centers) == 0:
-            raise ConfigError("centers: must not be empty (omit it for random placement)",
-                              "centers")
-        n = self.n_droplets
-        if self.frozen and self.frozen[-1] >= n:
-            raise ConfigError(f"frozen: index {self.frozen[-1]} out of range 0..{n - 1}", "frozen")
-        if self.centers is not None:
-            for i, (_, y) in enumerate(self.centers):
-                if not 0 <= y <= self.L:
-                    raise ConfigError(f"centers: centre {i} has y = {y}, must be in [0, L = "
-                                      f"{self.L}]", "centers")
-        # physics ranges, stability bound and subdomain size live in the engine (one source)
-        self.derived = _rustdrops.validate(self.engine_params())
+        raw = {k: getattr(self, k) for k in SCHEMA}
+        out = _rustdrops.resolve_config(raw)
+        for k, v in out["values"].items():  # normalised: ints, floats, sorted frozen, ...
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "resolved", MappingProxyType(out["resolved"]))
+        object.__setattr__(self, "derived", MappingProxyType(out["derived"]))
+        object.__setattr__(self, "_engine", MappingProxyType(out["engine"]))
 
     # ------------------------------------------------------------------ derived values
-    @property
-    def Lx_(self) -> int:
-        return self.L if self.Lx is None else self.Lx
-
-    @property
-    def overlap_every_(self) -> int:
-        """Overlap profiles every this many time units (default 10 samples; 0 = off)."""
-        return 10 * self.sample_every if self.overlap_every is None else self.overlap_every
-
-    @property
-    def snapshot_every_(self) -> int:
-        """Field snapshots every this many time units (default 10 samples; 0 = off)."""
-        return 10 * self.sample_every if self.snapshot_every is None else self.snapshot_every
-
-    @property
-    def mu_area_(self) -> float:
-        """Area-penalty strength; default 2000 alpha, which holds A_i = sum phi^2/phi0^2 of an
-        isolated Allen-Cahn droplet within about 1% of pi R^2 at every d (deficit ~ 17 alpha /
-        mu_area, measured; see docs/model.md)."""
-        return 2000.0 * self.alpha if self.mu_area is None else self.mu_area
-
-    @property
-    def dt_(self) -> float:
-        if self.dt is not None:
-            return self.dt
-        return _rustdrops.default_dt(self.d, self.dynamics, self.eps, self.xi, self.M,
-                                     self.laplacian)
-
-    @property
-    def L_sub_(self) -> int:
-        if self.L_sub is not None:
-            return self.L_sub
-        return auto_l_sub(self.R, self.xi, self.Pe * self.d)
-
+    # (computed by the engine; these names are the long-standing public ones)
     @property
     def n_droplets(self) -> int:
-        if self.centers is not None:
-            return len(self.centers)
-        return round(self.packing_fraction * self.Lx_ * self.L / (math.pi * self.R**2))
+        return self.derived["n_droplets"]
 
     @property
     def alpha(self) -> float:
-        return self.eps / self.d
+        return self.derived["alpha"]
 
     @property
     def kappa(self) -> float:
-        return self.alpha * self.xi**2 / 2
+        return self.derived["kappa"]
+
+    @property
+    def sigma(self) -> float:
+        return self.derived["sigma"]
 
     @property
     def V(self) -> float:
         """Velocity unit V = M eps / L."""
-        return self.M * self.eps / self.L
+        return self.derived["V"]
 
     @property
     def vmax(self) -> float:
-        return self.Pe * self.V
+        return self.derived["vmax"]
 
     def engine_params(self) -> dict[str, Any]:
-        return {
-            "L": self.L, "Lx": self.Lx_, "R": self.R, "xi": self.xi, "eps": self.eps,
-            "M": self.M, "d": self.d, "Pe": self.Pe, "dt": self.dt_, "L_sub": self.L_sub_,
-            "dynamics": self.dynamics, "area_constraint": self.area_constraint,
-            "mu_area": self.mu_area_, "subdomain_bc": self.subdomain_bc,
-            "laplacian": self.laplacian, "advection": self.advection,
-            "integrator": self.integrator,
-        }
+        """The engine's parameters (every ``engine`` key of the schema, resolved)."""
+        return dict(self._engine)
+
+    # ------------------------------------------------------------------ groups
+    def group(self, name: str) -> _Group:
+        return _Group(name, {k: getattr(self, k) for k in group_keys(name)})
+
+    @property
+    def physics(self) -> _Group:
+        return self.group("physics")
+
+    @property
+    def numerics(self) -> _Group:
+        return self.group("numerics")
+
+    @property
+    def run_control(self) -> _Group:
+        return self.group("run_control")
+
+    @property
+    def outputs(self) -> _Group:
+        return self.group("outputs")
 
     # ------------------------------------------------------------------ (de)serialisation
     def to_dict(self) -> dict[str, Any]:
         """Only the user-facing keys (None values omitted, as TOML has no null)."""
         out: dict[str, Any] = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
+        for k, s in SCHEMA.items():
+            v = getattr(self, k)
             if v is None:
                 continue
-            if f.name == "centers":
+            if s.kind == "pairs":
                 v = [list(p) for p in v]
-            out[f.name] = v
+            elif s.kind == "ints":
+                v = list(v)
+            out[k] = v
         return out
 
     def to_toml(self) -> str:
@@ -351,14 +213,11 @@ class Config:
         Path(path).write_text(self.to_toml())
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Config:
-        names = [f.name for f in fields(cls)]
+    def from_dict(cls, data: Mapping[str, Any]) -> Config:
         for k in data:
-            if k not in names:
-                close = difflib.get_close_matches(k, names, n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise ConfigError(f"{k}: unknown config key{hint}", k)
-        return cls(**data)
+            if k not in SCHEMA:
+                raise _unknown(k)
+        return Config(**data)
 
     @classmethod
     def from_toml(cls, text: str) -> Config:
@@ -376,25 +235,81 @@ class Config:
         return cls.from_toml(p.read_text())
 
     def replace(self, **changes: Any) -> Config:
+        """A new Config with some keys changed (a Config is frozen); None resets a key to its
+        default where it has a derived one."""
         d = self.to_dict()
         d.update(changes)
         return Config.from_dict(d)
 
+    with_ = replace
+
     def with_overrides(self, items: list[str]) -> Config:
         """Apply CLI ``--set key=value`` items (values parsed as TOML, bare words as strings)."""
         d = self.to_dict()
-        names = [f.name for f in fields(self)]
         for item in items:
             if "=" not in item:
                 raise ConfigError(f"--set: expected key=value, got {item!r}", "--set")
             k, v = item.split("=", 1)
             k = k.strip()
-            if k not in names:
-                close = difflib.get_close_matches(k, names, n=1)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise ConfigError(f"{k}: unknown config key{hint}", k)
+            if k not in SCHEMA:
+                raise _unknown(k)
             d[k] = parse_value(v.strip())
         return Config.from_dict(d)
+
+    def __reduce__(self) -> tuple[Any, tuple[dict[str, Any]]]:
+        # rebuilt (and re-checked) from its keys: the engine's mappings are not picklable
+        return (Config.from_dict, (self.to_dict(),))
+
+
+def _field(s: ParamSpec) -> tuple[str, Any, Any]:
+    typ = _TYPES[s.kind]
+    if s.optional:
+        typ = typ | None
+    if isinstance(s.default, list):
+        f = field(default_factory=list)
+    else:
+        f = field(default=s.default)
+    return (s.name, typ, f)
+
+
+def _docstring() -> str:
+    lines = ["All parameters of one run, frozen; keys follow the paper's symbols.",
+             "",
+             'Built from the engine\'s schema (``SCHEMA``); ``None`` means "derive it" or "off".',
+             "Change keys with :meth:`replace`; :attr:`resolved` has the derived defaults filled",
+             "in, :attr:`derived` the derived quantities (alpha, kappa, sigma, V, vmax, dt_bound,",
+             "dt_bound_integrator, box, n_droplets). Groups: " + ", ".join(GROUPS) + "."]
+    for g in GROUPS:
+        lines += ["", f"{g}:"]
+        for k in group_keys(g):
+            s = SCHEMA[k]
+            default = s.default_rule if s.optional else repr(s.default)
+            rng = f"; {s.range}" if s.range else ""
+            ch = f"; one of {', '.join(s.choices)}" if s.choices else ""
+            lines.append(f"    {k} ({s.kind}, default {default}{rng}{ch}): {s.doc}")
+    return "\n".join(lines)
+
+
+Config = dataclasses.make_dataclass(
+    "Config",
+    [_field(s) for s in SCHEMA.values()]
+    + [("derived", Mapping[str, Any], field(init=False, repr=False, compare=False)),
+       ("resolved", Mapping[str, Any], field(init=False, repr=False, compare=False)),
+       ("_engine", Mapping[str, Any], field(init=False, repr=False, compare=False))],
+    bases=(_ConfigBase,),
+    frozen=True,
+)
+Config.__module__ = __name__  # make_dataclass(module=...) is Python 3.12+
+Config.__doc__ = _docstring()
+Config.__hash__ = None  # type: ignore[assignment]  # list-valued keys
+
+# ``cfg.Lx_``, ``cfg.dt_``, ...: the resolved value of every key with a derived default
+for _k, _s in SCHEMA.items():
+    if _s.derived:
+        setattr(Config, _k + "_", property(
+            lambda self, k=_k: self.resolved[k],
+            doc=f"{_k} resolved ({_s.default_rule} when not given)"))
+del _k, _s
 
 
 def parse_value(text: str) -> Any:
@@ -402,23 +317,3 @@ def parse_value(text: str) -> Any:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
-
-
-_KINDS = {
-    "L": "int", "Lx": "int", "R": "float", "xi": "float", "eps": "float", "M": "float",
-    "d": "float", "Pe": "float", "packing_fraction": "float", "dt": "float", "L_sub": "int",
-    "dynamics": "str", "area_constraint": "str", "mu_area": "float", "subdomain_bc": "str",
-    "laplacian": "str", "advection": "str", "integrator": "str", "target_error": "float",
-    "t_relax": "float",
-    "t_sim": "float",
-    "sample_every": "int", "seed": "int", "centers": "centers", "frozen": "intlist",
-    "threads": "int", "check_every": "int", "overlap_every": "int", "overlap_dy": "int",
-    "snapshot_every": "int",
-    "flush_every": "int", "checkpoint_every": "int",
-}
-_OPTIONAL = {"Lx", "dt", "L_sub", "centers", "overlap_every", "snapshot_every", "mu_area",
-             "target_error"}
-_DESC = {"int": "an integer", "float": "a number", "str": "a string", "centers": "pairs",
-         "intlist": "integers"}
-
-assert set(_KINDS) == {f.name for f in dataclasses.fields(Config)}

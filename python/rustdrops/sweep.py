@@ -52,7 +52,7 @@ import time
 import tomllib
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -60,12 +60,13 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .config import _KINDS, Config
+from .config import SCHEMA, Config, kind_of
 from .errors import ConfigError
 
 SECTIONS = ("base", "grid", "points", "analysis", "sweep", "cluster")
-LIST_KEYS = ("centers", "frozen")  # list-valued config keys: only in [base]
-CONFIG_KEYS = tuple(f.name for f in fields(Config))
+# list-valued config keys (centers, frozen): only in [base]
+LIST_KEYS = tuple(k for k, s in SCHEMA.items() if s.kind in ("pairs", "ints"))
+CONFIG_KEYS = tuple(SCHEMA)
 OBSERVABLES = "observables.parquet"
 STATUS = "sweep_status.parquet"
 
@@ -150,7 +151,7 @@ def format_value(key: str, v: Any) -> str:
     """A value as it appears in a directory name: the same string for the same config value."""
     if isinstance(v, bool):
         return "true" if v else "false"
-    if _KINDS.get(key) == "float" or isinstance(v, float):
+    if kind_of(key) == "float" or isinstance(v, float):
         return repr(float(v))
     if isinstance(v, int):
         return str(v)
@@ -233,7 +234,7 @@ def _comparable(cfg: Config) -> dict[str, Any]:
 
 def _arrow_type(key: str) -> pa.DataType:
     return {"float": pa.float64(), "int": pa.int64(), "str": pa.string()}.get(
-        _KINDS.get(key, "str"), pa.string())
+        kind_of(key) or "str", pa.string())
 
 
 def harmonise(path: Path, values: dict[str, Any]) -> None:
