@@ -236,28 +236,20 @@ pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f6
 }
 
 impl Params {
-    /// The paper's Table S1 scene on an L x L channel: R = 8, xi = 2, eps = 0.05, M = 0.1,
-    /// d = 0.5, Pe = 2, dt = 0.5, 32-site periodic subdomains, Cahn–Hilliard, explicit Euler.
+    /// The paper's Table S1 scene on an L x L channel: every constant default of the schema
+    /// (R = 8, xi = 2, eps = 0.05, M = 0.1, d = 0.5, Pe = 2, Cahn–Hilliard, periodic boxes,
+    /// explicit Euler) with dt = 0.5 and 32-site subdomains (the derived defaults of that
+    /// scene) and mu_area = 1 (unused under Cahn–Hilliard). A fixture for tests and benches;
+    /// [`resolve`] gives the full default configuration.
     pub fn table_s1(l: usize) -> Self {
-        Params {
-            l,
-            lx: l,
-            r: 8.0,
-            xi: 2.0,
-            eps: 0.05,
-            m: 0.1,
-            d: 0.5,
-            pe: 2.0,
-            dt: 0.5,
-            l_sub: 32,
-            dynamics: Dynamics::CahnHilliard,
-            area_constraint: AreaConstraint::Penalty,
-            mu_area: 1.0,
-            subdomain_bc: SubdomainBc::Periodic,
-            laplacian: Stencil::Five,
-            advection: Advection::Central2,
-            integrator: Integrator::Euler,
-        }
+        let get = |k: &str| match k {
+            "L" | "Lx" => Some(Value::Int(l as i64)),
+            "dt" => Some(Value::Float(0.5)),
+            "L_sub" => Some(Value::Int(32)),
+            "mu_area" => Some(Value::Float(1.0)),
+            _ => None,
+        };
+        Params::from_values(&get).expect("the schema's defaults are of the right kinds")
     }
 
     pub fn alpha(&self) -> f64 {
