@@ -120,6 +120,9 @@ def test_toml_round_trip_and_normalisation() -> None:
     assert Config.from_dict({}).to_dict() == Config().to_dict()
     with pytest.raises(ConfigError, match="did you mean 'packing_fraction'"):
         Config.from_dict({"packing_fracton": 0.5})
+    with pytest.raises(ConfigError, match="did you mean 'packing_fraction'") as ei:
+        Config(packing_fracton=0.5)
+    assert ei.value.key == "packing_fracton"
     assert c.with_overrides(["Pe=2", "integrator=euler"]).Pe == 2.0
 
 
@@ -145,3 +148,23 @@ def test_checkpoint_header_refuses_old_format_and_names_differing_key() -> None:
     with pytest.raises(CheckpointError,
                        match=r"different parameters: Pe = 2\.0 in the checkpoint, 3\.0 here"):
         b.load_state(st)
+
+
+def test_resume_from_an_old_checkpoint_is_refused_in_one_line(tmp_path, capsys) -> None:
+    """A run directory holding a checkpoint written before the versioned header (format 1):
+    `rustdrops run --resume` stops with one line naming the version, never misreads it."""
+    import json
+
+    from rustdrops.cli import main as cli
+
+    out = tmp_path / "run"
+    (out / "parts").mkdir(parents=True)
+    fp = b"Params { l: 64, lx: 64, r: 8.0, xi: 2.0, ... }"
+    state = b"RDCK0001" + len(fp).to_bytes(8, "little") + fp + bytes(256)
+    head = json.dumps({"samples_done": 1, "part": 1, "t": 10.0, "version": "0.1.0"}).encode()
+    (out / "checkpoint.bin").write_bytes(len(head).to_bytes(8, "little") + head + state)
+    rc = cli(["run", "--set", "L=64", "--set", "t_relax=0", "--set", "t_sim=20",
+              "--set", "sample_every=10", "--out", str(out), "--resume", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1, err
+    assert err[0].startswith("error: checkpoint: format version 1") and "version 2" in err[0]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -302,6 +303,18 @@ Config = dataclasses.make_dataclass(
 Config.__module__ = __name__  # make_dataclass(module=...) is Python 3.12+
 Config.__doc__ = _docstring()
 Config.__hash__ = None  # type: ignore[assignment]  # list-valued keys
+_dataclass_init = Config.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init(self: Any, *args: Any, **kwargs: Any) -> None:
+    for k in kwargs:  # ConfigError with a suggestion instead of TypeError
+        if k not in SCHEMA:
+            raise _unknown(k)
+    _dataclass_init(self, *args, **kwargs)
+
+
+Config.__init__ = _init
 
 # ``cfg.Lx_``, ``cfg.dt_``, ...: the resolved value of every key with a derived default
 for _k, _s in SCHEMA.items():
