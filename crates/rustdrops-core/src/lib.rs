@@ -2,13 +2,15 @@
 //! channel (Cahn–Hilliard or Allen–Cahn dynamics of one phase field per droplet, each on its own
 //! co-moving subdomain, advected by a Poiseuille flow, repelling by overlap).
 //!
-//! Layers, bottom up (docs/architecture.md): `params` (the paper's parameters and their checks),
-//! `subdomain` (one droplet's box: storage, edge conditions, recentring, moments), `stencil`
-//! (Laplacians, flux-form advection), `terms` (the free-energy terms), `spectral` (box
-//! transforms), `fields` (shared fields gathered from all boxes: h), `flow` (flow-field
-//! providers), `integrate` (the integrators of one box), `sim` (the simulation: the step as
-//! phases on a team of workers, sampling, checkpoints).
+//! Layers, bottom up (docs/architecture.md): `params` (the parameter schema: every config key's
+//! kind, range, default and doc; the engine's parameters, derived values and checks),
+//! `checkpoint` (the versioned checkpoint header), `subdomain` (one droplet's box: storage, edge
+//! conditions, recentring, moments), `stencil` (Laplacians, flux-form advection), `terms` (the
+//! free-energy terms), `spectral` (box transforms), `fields` (shared fields gathered from all
+//! boxes: h), `flow` (flow-field providers), `integrate` (the integrators of one box), `sim` (the
+//! simulation: the step as phases on a team of workers, sampling, checkpoints).
 
+pub mod checkpoint;
 pub mod error;
 pub mod fields;
 pub mod flow;
