@@ -17,6 +17,10 @@ __all__ = [
     "default_dt",
     "n_for_packing",
     "reference_kernel_seconds",
+    "param_schema",
+    "resolve_config",
+    "auto_l_sub",
+    "deformation_growth",
 ]
 
 def validate(params: dict[str, Any]) -> dict[str, Any]: ...
