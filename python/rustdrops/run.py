@@ -27,7 +27,6 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import tomli_w
@@ -35,11 +34,18 @@ import tomli_w
 from . import __version__
 from .config import Config
 from .errors import CheckpointError, SimulationError
+from .observers import (
+    Observer,
+    PartsWriter,
+    Sample,
+    default_observers,
+    remove_outputs,
+)
 from .simulation import Simulation
 from .timestep import DtChoice, select_dt, selection_metadata
 
+#: the kinds the default observers write (a fresh run removes all of them)
 KINDS = ("trajectory", "profiles", "overlap", "snapshots")
-PHI0 = 2.0
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -48,12 +54,6 @@ def _atomic_write_bytes(path: Path, data: bytes) -> None:
         f.write(data)
         f.flush()
         os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
-def _atomic_write_table(path: Path, table: pa.Table, row_group_size: int | None = None) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(table, tmp, row_group_size=row_group_size, compression="zstd")
     os.replace(tmp, path)
 
 
@@ -99,33 +99,6 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def _snapshot_table(t: float, label: np.ndarray, phimax: np.ndarray) -> pa.Table:
-    lab = pa.array([label.astype(np.int16).ravel()], type=pa.list_(pa.int16()))
-    q = np.clip(np.rint(phimax / PHI0 * 255.0), 0, 255).astype(np.uint8).ravel()
-    return pa.table({"t": pa.array([t]), "label": lab,
-                     "phi": pa.array([q], type=pa.list_(pa.uint8()))})
-
-
-def _profile_table(t: float, mom: np.ndarray, den: np.ndarray) -> pa.Table:
-    L = mom.shape[-1]
-    return pa.table({
-        "t": np.full(L, t),
-        "y": np.arange(L, dtype=np.float64) + 0.5,
-        "momentum": mom.reshape(-1),
-        "density": den.reshape(-1),
-    })
-
-
-def _overlap_table(t: float, prof: np.ndarray, dy: int) -> pa.Table:
-    nb, lx = prof.shape
-    values = pa.FixedSizeListArray.from_arrays(pa.array(prof.astype(np.float32).ravel()), lx)
-    return pa.table({
-        "t": np.full(nb, t),
-        "y0": (np.arange(nb) * dy).astype(np.int32),
-        "O": values,
-    })
-
-
 def run(
     config: Config | None = None,
     out: str | Path | None = None,
@@ -133,17 +106,27 @@ def run(
     resume: bool = False,
     progress: bool | None = False,
     on_sample: Callable[[int, int], None] | None = None,
+    observers: list[Observer] | None = None,
 ) -> pa.Table:
     """Run a scene and return its trajectory table; with ``out``, write the run directory.
 
     ``resume`` continues from ``out/checkpoint.bin`` if it exists (else starts afresh).
+    ``observers`` are sampled besides the config's own (:func:`observers.default_observers`),
+    each written to ``out/<kind>.parquet`` (see :mod:`rustdrops.observers`).
     """
     cfg = config if config is not None else Config()
     outdir = Path(out) if out is not None else None
     n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
-    snap_stride = cfg.snapshot_every_ // cfg.sample_every
-    ovl_stride = cfg.overlap_every_ // cfg.sample_every
     ckpt_stride = cfg.checkpoint_every // cfg.sample_every if cfg.checkpoint_every else 0
+    obs: list[Observer] = default_observers(cfg) + list(observers or [])
+    kinds = [o.kind for o in obs]
+    if len(set(kinds)) != len(kinds):
+        raise ValueError(f"observers: two observers write the same kind ({kinds})")
+    writers = {
+        o.kind: PartsWriter(o.kind, outdir, None if o.rows_per_sample is None
+                            else cfg.flush_every * o.rows_per_sample)
+        for o in obs
+    }
 
     # with target_error, dt is chosen after the relaxation (timestep.select_dt) and kept in
     # DIR/dt_selection.json, so that a resumed run steps with the same dt
@@ -157,28 +140,24 @@ def run(
         run_cfg = cfg.replace(target_error=None, dt=choice.dt if choice else None)
     sim = Simulation(run_cfg)
     meta = metadata(cfg)
-    parts_dir = outdir / "parts" if outdir else None
     done = 0
     part = 0
-    mem: dict[str, list[pa.Table]] = {k: [] for k in KINDS}
     if outdir is not None:
         outdir.mkdir(parents=True, exist_ok=True)
         ck = outdir / "checkpoint.bin"
+        parts_dir = outdir / "parts"
         final = outdir / "trajectory.parquet"
         if resume and final.is_file() and not parts_dir.exists() and not ck.is_file():
             return pq.read_table(final)  # finished already
         if resume and ck.is_file():
             done, part = _load_checkpoint(ck, sim, cfg)
-            for p in sorted(parts_dir.glob("*.parquet")) if parts_dir.exists() else []:
-                if int(p.stem.split("-")[1]) >= part:
-                    p.unlink()
+            for w in writers.values():
+                w.drop_parts_from(part)
         else:
-            if parts_dir.exists():
-                shutil.rmtree(parts_dir)
-            for k in KINDS:
-                (outdir / f"{k}.parquet").unlink(missing_ok=True)
+            remove_outputs(outdir, sorted(set(KINDS) | set(kinds)))
             ck.unlink(missing_ok=True)
-            sel_path.unlink(missing_ok=True)
+            if sel_path is not None:
+                sel_path.unlink(missing_ok=True)
         parts_dir.mkdir(exist_ok=True)
         cfg.save(outdir / "config.toml")
 
@@ -199,35 +178,23 @@ def run(
             _atomic_write_bytes(sel_path, choice.to_json().encode())
     meta.update(selection_metadata(choice))
 
-    pending: dict[str, list[pa.Table]] = {k: [] for k in KINDS}
-
     def flush() -> None:
         nonlocal part
-        if not any(pending[k] for k in KINDS):
-            return
-        for k in KINDS:
-            if pending[k]:
-                tab = pa.concat_tables(pending[k])
-                if parts_dir is not None:
-                    _atomic_write_table(parts_dir / f"{k}-{part:06d}.parquet", tab)
-                else:
-                    mem[k].append(tab)
-                pending[k] = []
-        part += 1
+        wrote = [w.flush(part) for w in writers.values()]
+        if any(wrote):
+            part += 1
 
     error: BaseException | None = None
     try:
         while done < n_total:
             t = sim.t
-            if snap_stride and done % snap_stride == 0:
-                lab, best = sim.composite()
-                pending["snapshots"].append(_snapshot_table(t, lab, best))
-            ov = 1 if (ovl_stride and done % ovl_stride == 0) else 0
+            for o in obs:
+                writers[o.kind].add(o.before(sim, done))
+            ov = 1 if any(o.wants_overlap(done) for o in obs) else 0
             rb, extra = sim.sample_with_profiles(1, cfg.sample_every, ov, cfg.overlap_dy)
-            pending["trajectory"].append(pa.Table.from_batches([rb]))
-            pending["profiles"].append(_profile_table(t, extra["momentum"], extra["density"]))
-            if ov:
-                pending["overlap"].append(_overlap_table(t, extra["overlap"][0], cfg.overlap_dy))
+            sample = Sample(t=t, index=done, rows=rb, extra=extra)
+            for o in obs:
+                writers[o.kind].add(o.record(sample))
             done += 1
             if on_sample is not None:
                 on_sample(done, n_total)
@@ -243,15 +210,22 @@ def run(
     finally:
         bar.close()
 
-    table = _finish(cfg, outdir, mem, meta)
-    if outdir is not None and error is None:
-        (outdir / "checkpoint.bin").unlink(missing_ok=True)
-        (outdir / "error.txt").unlink(missing_ok=True)
+    tables = {k: w.finish(meta) for k, w in writers.items()}
+    if outdir is not None:
+        shutil.rmtree(outdir / "parts", ignore_errors=True)
+        if error is None:
+            (outdir / "checkpoint.bin").unlink(missing_ok=True)
+            (outdir / "error.txt").unlink(missing_ok=True)
     if error is not None:
         if outdir is not None:
             (outdir / "error.txt").write_text(str(error) + "\n")
         raise error
-    return table
+    traj = tables.get("trajectory")
+    if traj is None:
+        from .schema import empty_trajectory
+
+        return empty_trajectory().replace_schema_metadata(meta)
+    return traj
 
 
 def _save_checkpoint(path: Path, sim: Simulation, done: int, part: int) -> None:
@@ -270,33 +244,3 @@ def _load_checkpoint(path: Path, sim: Simulation, cfg: Config) -> tuple[int, int
         raise CheckpointError(f"checkpoint: {path} is corrupt ({e})") from None
     sim.load_state(body)
     return int(head["samples_done"]), int(head["part"])
-
-
-def _finish(cfg: Config, outdir: Path | None, mem: dict[str, list[pa.Table]],
-            meta: dict[bytes, bytes]) -> pa.Table:
-    """Merge parts into the final files with a fixed row-group size (so the bytes do not
-    depend on where a run was interrupted)."""
-    n = cfg.n_droplets
-    rg = {"trajectory": cfg.flush_every * n, "profiles": cfg.flush_every * cfg.L,
-          "overlap": None, "snapshots": None}
-    tables: dict[str, pa.Table] = {}
-    for k in KINDS:
-        if outdir is not None:
-            files = sorted((outdir / "parts").glob(f"{k}-*.parquet"))
-            parts = [pq.read_table(f) for f in files]
-        else:
-            parts = mem[k]
-        if not parts:
-            continue
-        tab = pa.concat_tables(parts).combine_chunks()
-        tab = tab.replace_schema_metadata(meta)
-        tables[k] = tab
-        if outdir is not None:
-            _atomic_write_table(outdir / f"{k}.parquet", tab, rg[k])
-    if outdir is not None:
-        shutil.rmtree(outdir / "parts", ignore_errors=True)
-    if "trajectory" not in tables:
-        from .schema import empty_trajectory
-
-        return empty_trajectory().replace_schema_metadata(meta)
-    return tables["trajectory"]

@@ -107,6 +107,8 @@ pub struct Simulation {
     pub geom: Geom,
     pub boxes: Vec<Subdomain>,
     flow: Box<dyn FlowProvider>,
+    /// h (L x Lx) of the one-worker executor (the team keeps its own bands)
+    h: Vec<f64>,
     coeffs: Coeffs,
     /// steps since the flow was switched on
     pub step: u64,
@@ -232,6 +234,52 @@ fn recentre<B: std::ops::DerefMut<Target = Subdomain>>(
     Ok(moved)
 }
 
+/// The GatherH item: band `bi` of h from the boxes (those that do not meet it are skipped).
+#[inline]
+fn gather_band(chunk: &mut [f64], bi: usize, boxes: &[&Subdomain], geo: &Geom) {
+    fields::h_band(chunk, bi * H_BAND_ROWS, boxes, geo);
+}
+
+/// The Boxes item: one step of one box; on check steps also its recentring moments.
+#[inline]
+fn box_step(
+    b: &mut Subdomain,
+    check: bool,
+    geo: &Geom,
+    k: &Coeffs,
+    flow: &FlowView,
+    h: &HRows,
+) -> Option<Moments> {
+    if check {
+        Some(integrate::advance_with_moments(b, geo, k, flow, h))
+    } else {
+        if !b.frozen {
+            integrate::advance(b, geo, k, flow, h);
+        }
+        None
+    }
+}
+
+/// The Check phase: health checks and recentring from the boxes' fresh moments, and the lone-box
+/// flags when a box moved. Returns whether any box moved.
+fn check_phase<B: std::ops::DerefMut<Target = Subdomain>>(
+    boxes: &mut [B],
+    ms: &[Moments],
+    geo: &Geom,
+    params: &Params,
+    t: f64,
+    step: u64,
+) -> Result<bool> {
+    let moved = recentre(boxes, ms, geo, params, t, step)?;
+    if moved {
+        let origins: Vec<(i64, i64)> = boxes.iter().map(|b| (b.ox, b.oy)).collect();
+        for (b, a) in boxes.iter_mut().zip(crate::subdomain::alone_flags(&origins, geo)) {
+            b.alone = a;
+        }
+    }
+    Ok(moved)
+}
+
 impl Simulation {
     pub fn new(params: Params, init: &InitSpec, threads: usize) -> Result<Self> {
         params.validate()?;
@@ -327,6 +375,7 @@ impl Simulation {
         let coeffs = Coeffs::new(&params);
         Ok(Simulation {
             flow,
+            h: vec![0.0; params.l * params.lx],
             coeffs,
             geom,
             boxes,
@@ -428,18 +477,84 @@ impl Simulation {
         ph
     }
 
-    /// `n` steps, with the flow on or off, as the list of [`Simulation::phases`] on a team of
-    /// workers (see `team.rs`): the parallel phases are claimable items (bands of h, boxes) with
-    /// preferred owners; a serial phase runs on the worker that completes the phase before it,
-    /// then the next parallel phase opens. One worker runs the same code on the calling thread.
+    /// `n` steps, with the flow on or off: the list of [`Simulation::phases`], run by one of two
+    /// executors that differ only in who runs which item. Every item's work is one of the phase
+    /// functions below (`gather_band`, `box_step`, `check_phase`, the flow's `solve`), shared by
+    /// both: the team (several workers, `advance_team`) and the calling thread alone
+    /// (`advance_alone`: the same items in order, without the team's locks and queues, which cost
+    /// about 5 % of a step at L = 128 on one thread).
     fn advance_steps(&mut self, n: u64, on: bool) -> Result<()> {
-        use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
-        use std::sync::{Mutex, RwLock};
         if n == 0 {
             return Ok(());
         }
         self.refresh_alone();
         let phases = self.phases();
+        if self.threads.min(self.boxes.len()) <= 1 {
+            self.advance_alone(n, on, &phases)
+        } else {
+            self.advance_team(n, on, &phases)
+        }
+    }
+
+    /// The executor of one worker: each phase's items in order on the calling thread.
+    fn advance_alone(&mut self, n: u64, on: bool, phases: &[Phase]) -> Result<()> {
+        let geo = self.geom;
+        let per = self.params.steps_per_unit() * self.check_every;
+        let mut ms: Vec<Moments> = Vec::new();
+        for _ in 0..n {
+            let counter = 1 + if on { self.step } else { self.relax_steps };
+            let check = counter % per == 0;
+            for &ph in phases {
+                match ph {
+                    Phase::GatherH => {
+                        let refs: Vec<&Subdomain> = self.boxes.iter().collect();
+                        for (bi, chunk) in self.h.chunks_mut(H_BAND_ROWS * geo.lx).enumerate() {
+                            gather_band(chunk, bi, &refs, &geo);
+                        }
+                    }
+                    Phase::FlowSolve => {
+                        let bands = [self.h.as_slice()];
+                        let h = HRows::new(&bands, geo.l, geo.lx);
+                        let refs: Vec<&Subdomain> = self.boxes.iter().collect();
+                        self.flow.solve(&refs, &geo, &h, on)?;
+                    }
+                    Phase::Boxes => {
+                        let bands = [self.h.as_slice()];
+                        let h = HRows::new(&bands, geo.l, geo.lx);
+                        let view = self.flow.view(on);
+                        let k = &self.coeffs;
+                        ms.clear();
+                        for b in self.boxes.iter_mut() {
+                            if let Some(m) = box_step(b, check, &geo, k, &view, &h) {
+                                ms.push(m);
+                            }
+                        }
+                    }
+                    Phase::Check => {}
+                }
+            }
+            if on {
+                self.step = counter;
+            } else {
+                self.relax_steps = counter;
+            }
+            if check && phases.contains(&Phase::Check) {
+                let step = self.step;
+                let time = self.time();
+                let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
+                check_phase(&mut refs, &ms, &geo, &self.params, time, step)?;
+                self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
+            }
+        }
+        Ok(())
+    }
+
+    /// The team executor (see `team.rs`): the parallel phases are claimable items (bands of h,
+    /// boxes) with preferred owners; a serial phase runs on the worker that completes the phase
+    /// before it, then the next parallel phase opens.
+    fn advance_team(&mut self, n: u64, on: bool, phases: &[Phase]) -> Result<()> {
+        use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
+        use std::sync::{Mutex, RwLock};
         let geo = self.geom;
         let lx = geo.lx;
         let nb = self.boxes.len();
@@ -479,6 +594,7 @@ impl Simulation {
         };
         let (k, params) = (&self.coeffs, &self.params);
         let flow = RwLock::new(&mut self.flow);
+        let phases = phases.to_vec();
         let read_h = || -> Vec<_> { hbands.iter().map(|b| b.0.read().unwrap()).collect() };
         // a serial phase, on the worker that completed the phase before it
         let serial = |ph: Phase, s: u64, counter: u64| match ph {
@@ -497,16 +613,10 @@ impl Simulation {
                 let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
                 let step = if on { counter } else { flow_step };
                 let time = step as f64 * params.dt;
-                match recentre(&mut guards, &ms, &geo, params, time, step) {
+                match check_phase(&mut guards, &ms, &geo, params, time, step) {
                     Err(e) => fail(s + 1, e),
                     Ok(true) => {
-                        let origins: Vec<(i64, i64)> =
-                            guards.iter().map(|b| (b.ox, b.oy)).collect();
-                        let alone = crate::subdomain::alone_flags(&origins, &geo);
-                        for (b, a) in guards.iter_mut().zip(alone) {
-                            b.alone = a;
-                        }
-                        let oy: Vec<i64> = origins.iter().map(|o| o.1).collect();
+                        let oy: Vec<i64> = guards.iter().map(|b| b.oy).collect();
                         *layout.write().unwrap() = plan(&oy);
                     }
                     Ok(false) => {}
@@ -547,15 +657,12 @@ impl Simulation {
                                 .map(|&j| cells[j].0.read().unwrap())
                                 .collect();
                             let refs: Vec<&Subdomain> = guards.iter().map(|g| &**g).collect();
-                            fields::h_band(&mut band, i * H_BAND_ROWS, &refs, &geo);
+                            gather_band(&mut band, i, &refs, &geo);
                         }
                         (_, Some(v)) => {
                             let mut b = cells[i].0.write().unwrap();
-                            if check {
-                                let m = integrate::advance_with_moments(&mut b, &geo, k, v, &h);
+                            if let Some(m) = box_step(&mut b, check, &geo, k, v, &h) {
                                 *moms[i].0.lock().unwrap() = m;
-                            } else if !b.frozen {
-                                integrate::advance(&mut b, &geo, k, v, &h);
                             }
                         }
                         _ => unreachable!("box phase without a flow view"),
