@@ -76,3 +76,26 @@ def test_observers_follow_the_config_and_kinds_are_unique(tmp_path: Path) -> Non
     assert kinds == ["trajectory", "profiles", "overlap", "snapshots"]
     with pytest.raises(ValueError, match="same kind"):
         rustdrops.run(_cfg(), tmp_path, observers=[MaxH(), MaxH()])
+
+
+def test_run_stops_one_velocity_window_after_the_last_sample(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the engine: tail=False ends one time unit after the last sample, tail=True a whole interval
+    for tail, t_end in ((True, 20.0), (False, 11.0)):
+        sim = rustdrops.Simulation(_cfg(t_relax=0))
+        rb, _ = sim.sample_with_profiles(2, 10, tail=tail)
+        assert sim.t == t_end
+        assert sorted(set(rb.column("t").to_pylist())) == [0.0, 10.0]
+    # run(): only the last sample skips its tail, so t_sim = sample_every = T costs T + 1
+    calls: list[tuple[float, bool]] = []
+    orig = Simulation.sample_with_profiles
+
+    def spy(self: Simulation, *a: object, tail: bool = True, **kw: object):  # type: ignore[no-untyped-def]
+        out = orig(self, *a, tail=tail, **kw)  # type: ignore[arg-type]
+        calls.append((self.t, tail))
+        return out
+
+    monkeypatch.setattr(Simulation, "sample_with_profiles", spy)
+    rustdrops.run(_cfg(t_sim=40, sample_every=40), tmp_path / "a")
+    assert calls == [(40.0, True), (41.0, False)]

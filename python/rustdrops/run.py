@@ -191,7 +191,11 @@ def run(
             for o in obs:
                 writers[o.kind].add(o.before(sim, done))
             ov = 1 if any(o.wants_overlap(done) for o in obs) else 0
-            rb, extra = sim.sample_with_profiles(1, cfg.sample_every, ov, cfg.overlap_dy)
+            # the last sample stops after its velocity window: a run ends at t_sim + 1, not one
+            # whole interval later
+            last = done + 1 == n_total
+            rb, extra = sim.sample_with_profiles(1, cfg.sample_every, ov, cfg.overlap_dy,
+                                                 tail=not last)
             sample = Sample(t=t, index=done, rows=rb, extra=extra)
             for o in obs:
                 writers[o.kind].add(o.record(sample))

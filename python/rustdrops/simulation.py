@@ -89,12 +89,14 @@ class Simulation:
         return pa.Table.from_batches([rb])
 
     def sample_with_profiles(
-        self, count: int, every: int, overlap_stride: int = 0, overlap_dy: int = 2
+        self, count: int, every: int, overlap_stride: int = 0, overlap_dy: int = 2,
+        tail: bool = True,
     ) -> tuple[pa.RecordBatch, dict[str, np.ndarray]]:
         """As :meth:`sample`, also returning the momentum/density profiles and, every
-        ``overlap_stride`` samples, the overlap profiles."""
+        ``overlap_stride`` samples, the overlap profiles. ``tail=False``: stop one velocity
+        window (one time unit) after the last sample instead of a whole interval."""
         rb, extra = self._e.run_samples(int(count), int(every), int(overlap_stride),
-                                        int(overlap_dy))
+                                        int(overlap_dy), bool(tail))
         return rb, dict(extra)
 
     # ------------------------------------------------------------------ inspection

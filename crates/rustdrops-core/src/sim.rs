@@ -75,6 +75,9 @@ pub struct SampleSpec {
     pub overlap_stride: usize,
     /// Rows per overlap bin.
     pub overlap_dy: usize,
+    /// Step the rest of the interval after the last sample too (false: stop after its velocity
+    /// window, so that a run ending at t_sim does not step a whole interval past it).
+    pub tail: bool,
 }
 
 /// Columns produced by `run_samples` (one entry per droplet per sample for trajectory columns).
@@ -273,7 +276,10 @@ fn check_phase<B: std::ops::DerefMut<Target = Subdomain>>(
     let moved = recentre(boxes, ms, geo, params, t, step)?;
     if moved {
         let origins: Vec<(i64, i64)> = boxes.iter().map(|b| (b.ox, b.oy)).collect();
-        for (b, a) in boxes.iter_mut().zip(crate::subdomain::alone_flags(&origins, geo)) {
+        for (b, a) in boxes
+            .iter_mut()
+            .zip(crate::subdomain::alone_flags(&origins, geo))
+        {
             b.alone = a;
         }
     }
@@ -881,7 +887,8 @@ impl Simulation {
 
     /// Take `spec.count` samples, `spec.every` time units apart, starting now. Each sample
     /// records positions and shape now and the centre-of-mass velocity over the next time unit
-    /// (SI definition); the state ends at the sample time after the last one.
+    /// (SI definition); the state ends at the sample time after the last one (`spec.tail`) or
+    /// one velocity window after the last one.
     pub fn run_samples(&mut self, spec: SampleSpec) -> Result<SampleBlock> {
         let n = self.n();
         let l = self.geom.l;
@@ -932,7 +939,9 @@ impl Simulation {
             }
             blk.momentum.extend(mom);
             blk.density.extend(den);
-            self.advance_n(every_steps - win_steps)?;
+            if spec.tail || s + 1 < spec.count {
+                self.advance_n(every_steps - win_steps)?;
+            }
         }
         Ok(blk)
     }

@@ -420,7 +420,9 @@ impl Engine {
     }
 
     /// Take `count` samples `every` time units apart; returns (trajectory batch, extras dict).
-    #[pyo3(signature = (count, every, overlap_stride=0, overlap_dy=2))]
+    /// With `tail = False` the state stops one velocity window after the last sample.
+    #[pyo3(signature = (count, every, overlap_stride=0, overlap_dy=2, tail=true))]
+    #[allow(clippy::too_many_arguments)]
     fn run_samples<'py>(
         &mut self,
         py: Python<'py>,
@@ -428,12 +430,14 @@ impl Engine {
         every: u64,
         overlap_stride: usize,
         overlap_dy: usize,
+        tail: bool,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let spec = SampleSpec {
             count,
             every,
             overlap_stride,
             overlap_dy,
+            tail,
         };
         let sim = &mut self.sim;
         let blk = py
