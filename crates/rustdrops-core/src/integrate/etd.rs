@@ -46,28 +46,21 @@ fn stage_mu<const FIRST: bool>(
     hg: &HRows,
 ) {
     let s = geo.stride();
-    let (w, n1) = (geo.w, win.n1);
+    let w = geo.w;
     let t = &k.terms;
     for r in 0..geo.h {
         let o = (r + PAD) * s + PAD;
-        let v = Rows::new(src, s, w, r);
         let out = &mut mu[o..][..w];
         if alone {
-            mu_row::<false, false>(out, &v, &[], t);
-        } else if FIRST {
-            let hrow = hg.row(b_oy as usize + r);
-            mu_row::<false, true>(&mut out[..n1], &v, &hrow[win.x0..], t);
-            if n1 < w {
-                let v2 = Rows::seg(src, s, r, n1, w - n1);
-                mu_row::<false, true>(&mut out[n1..], &v2, hrow, t);
-            }
-        } else {
-            let hrow = hg.row(b_oy as usize + r);
-            let c0 = &p0[o..][..w];
-            mu_row_stage(&mut out[..n1], &v, c0, &hrow[win.x0..], t);
-            if n1 < w {
-                let v2 = Rows::seg(src, s, r, n1, w - n1);
-                mu_row_stage(&mut out[n1..], &v2, &c0[n1..], hrow, t);
+            mu_row::<false, false>(out, &Rows::new(src, s, w, r), &[], t);
+            continue;
+        }
+        for (c0, c1, hs) in win.segments(hg.row(b_oy as usize + r), w) {
+            let v = Rows::seg(src, s, r, c0, c1 - c0);
+            if FIRST {
+                mu_row::<false, true>(&mut out[c0..c1], &v, hs, t);
+            } else {
+                mu_row_stage(&mut out[c0..c1], &v, &p0[o + c0..o + c1], hs, t);
             }
         }
     }

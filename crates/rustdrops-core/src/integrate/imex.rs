@@ -35,7 +35,7 @@ pub(crate) fn stage_g<const FIRST: bool>(
     hg: &HRows,
 ) {
     let s = geo.stride();
-    let (w, n1) = (geo.w, win.n1);
+    let w = geo.w;
     let t = &k.terms;
     for r in 0..geo.h {
         let o = (r + PAD) * s + PAD;
@@ -43,19 +43,13 @@ pub(crate) fn stage_g<const FIRST: bool>(
         let out = &mut g[o..][..w];
         if alone {
             g_row::<false>(out, c, &[], t);
-        } else {
-            let hrow = hg.row(b_oy as usize + r);
+            continue;
+        }
+        for (c0, c1, hs) in win.segments(hg.row(b_oy as usize + r), w) {
             if FIRST {
-                g_row::<true>(&mut out[..n1], c, &hrow[win.x0..], t);
-                if n1 < w {
-                    g_row::<true>(&mut out[n1..], &c[n1..], hrow, t);
-                }
+                g_row::<true>(&mut out[c0..c1], &c[c0..c1], hs, t);
             } else {
-                let c0 = &p0[o..][..w];
-                g_row_stage(&mut out[..n1], c, c0, &hrow[win.x0..], t);
-                if n1 < w {
-                    g_row_stage(&mut out[n1..], &c[n1..], &c0[n1..], hrow, t);
-                }
+                g_row_stage(&mut out[c0..c1], &c[c0..c1], &p0[o + c0..o + c1], hs, t);
             }
         }
     }

@@ -100,6 +100,18 @@ impl Window {
             n1: geo.w.min(geo.lx - x0),
         }
     }
+
+    /// The one or two column ranges [c0, c1) of a box row of width `w` and the global row
+    /// `grow` (of h) read from its column c0 on.
+    #[inline(always)]
+    pub fn segments<'a>(
+        self,
+        grow: &'a [f64],
+        w: usize,
+    ) -> impl Iterator<Item = (usize, usize, &'a [f64])> {
+        std::iter::once((0, self.n1, &grow[self.x0..]))
+            .chain((self.n1 < w).then_some((self.n1, w, grow)))
+    }
 }
 
 /// One step of one droplet (frozen boxes are skipped), given the global h (not read when
