@@ -125,6 +125,8 @@ pub struct AreaSums {
 /// drops the overlap term and does not read h (valid only where no other box reaches).
 #[inline(always)]
 pub fn mu_row<const NINE: bool, const OVL: bool>(out: &mut [f64], v: &Rows, hl: &[f64], t: &Terms) {
+    // a local copy keeps the constants in registers through the loop
+    let t = *t;
     let n = out.len();
     let v = v.trunc(n);
     let c = v.c;
@@ -144,6 +146,8 @@ pub fn mu_row<const NINE: bool, const OVL: bool>(out: &mut [f64], v: &Rows, hl: 
 /// start: their sum is h - c0^2, `c0` the own field at the step start.
 #[inline(always)]
 pub fn mu_row_stage(out: &mut [f64], v: &Rows, c0: &[f64], hl: &[f64], t: &Terms) {
+    // a local copy keeps the constants in registers through the loop
+    let t = *t;
     let n = out.len();
     let v = v.trunc(n);
     let (c0, hl) = (&c0[..n], &hl[..n]);
@@ -156,6 +160,8 @@ pub fn mu_row_stage(out: &mut [f64], v: &Rows, c0: &[f64], hl: &[f64], t: &Terms
 /// G on one row segment with the overlap from h (`OVL`) or without.
 #[inline(always)]
 pub fn g_row<const OVL: bool>(out: &mut [f64], c: &[f64], hl: &[f64], t: &Terms) {
+    // a local copy keeps the constants in registers through the loop
+    let t = *t;
     let n = out.len();
     let c = &c[..n];
     if OVL {
@@ -175,6 +181,8 @@ pub fn g_row<const OVL: bool>(out: &mut [f64], c: &[f64], hl: &[f64], t: &Terms)
 /// h - c0^2, `c0` the own field at the step start.
 #[inline(always)]
 pub fn g_row_stage(out: &mut [f64], c: &[f64], c0: &[f64], hl: &[f64], t: &Terms) {
+    // a local copy keeps the constants in registers through the loop
+    let t = *t;
     let n = out.len();
     let (c, c0, hl) = (&c[..n], &c0[..n], &hl[..n]);
     for i in 0..n {

@@ -32,9 +32,13 @@ fn chem_pot<const NINE: bool, const OVL: bool, const SUMS: bool, A: BoxAdv>(
         let o = (r + PAD) * s + PAD;
         let out = &mut mu[o..][..w];
         if OVL {
-            for (c0, c1, hs) in win.segments(hg.row(b.oy as usize + r), w) {
-                let v = Rows::seg(phi, s, r, c0, c1 - c0);
-                mu_row::<NINE, true>(&mut out[c0..c1], &v, hs, t);
+            // the row's views serve the first segment; only a box across the periodic seam
+            // builds a second set (slicing costs per row what a few sites of stencil cost)
+            let hrow = hg.row(b.oy as usize + r);
+            mu_row::<NINE, true>(&mut out[..win.n1], &v, &hrow[win.x0..], t);
+            if win.n1 < w {
+                let v2 = Rows::seg(phi, s, r, win.n1, w - win.n1);
+                mu_row::<NINE, true>(&mut out[win.n1..], &v2, hrow, t);
             }
         } else {
             mu_row::<NINE, false>(out, &v, &[], t);
