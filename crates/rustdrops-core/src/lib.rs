@@ -14,6 +14,7 @@ pub mod params;
 pub mod refkernel;
 pub mod rng;
 pub mod sim;
+pub mod stokes;
 pub mod subdomain;
 mod team;
 

@@ -1,0 +1,384 @@
+//! Unit tests of the Stokes solver (`cargo test -p rustdrops-core --release stokes -- --nocapture`
+//! prints the measured numbers quoted in docs/hydrodynamics.md).
+
+use super::*;
+use crate::rng::Rng;
+
+fn random_forces(l: usize, lx: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut r = Rng::new(seed);
+    let fx: Vec<f64> = (0..l * lx).map(|_| r.uniform() - 0.5).collect();
+    let mut fy: Vec<f64> = (0..(l + 1) * lx).map(|_| r.uniform() - 0.5).collect();
+    // wall rows are ignored by the solver; leave garbage there on purpose in one half
+    fy[..lx].fill(0.0);
+    (fx, fy)
+}
+
+fn disc(l: usize, lx: usize, xc: f64, yc: f64, rad: f64, chi: f64) -> Vec<f64> {
+    let mut o = vec![0.0; l * lx];
+    for r in 0..l {
+        for c in 0..lx {
+            let (x, y) = (c as f64 + 0.5, r as f64 + 0.5);
+            if (x - xc).powi(2) + (y - yc).powi(2) <= rad * rad {
+                o[r * lx + c] = chi;
+            }
+        }
+    }
+    o
+}
+
+fn solve(s: &mut StokesSolver, fx: &[f64], fy: &[f64], g: f64) -> Flow {
+    let mut f = s.new_flow();
+    s.solve(fx, fy, g, &mut f).unwrap();
+    f
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn stokes_empty_channel_is_the_engine_parabola_to_roundoff() {
+    // the engine's imposed flow vx(y) = 4 Pe V y (L − y) / L² at the site rows
+    let (pe_v, eta) = (0.37, 2.5);
+    for &(l, lx) in &[(8usize, 6usize), (33, 10), (128, 16)] {
+        for method in [Method::Auto, Method::Sparse] {
+            let mut s = StokesSolver::with_method(l, lx, eta, 0.0, None, method).unwrap();
+            let g = 8.0 * eta * pe_v / (l * l) as f64;
+            assert_eq!(g, g_for_centreline(l, eta, 0.0, pe_v));
+            let zero_x = vec![0.0; l * lx];
+            let zero_y = vec![0.0; (l + 1) * lx];
+            let f = solve(&mut s, &zero_x, &zero_y, g);
+            let lf = l as f64;
+            let mut err: f64 = 0.0;
+            for j in 0..l {
+                let y = j as f64 + 0.5;
+                let v = 4.0 * pe_v * y * (lf - y) / (lf * lf);
+                for i in 0..lx {
+                    err = err.max((f.ux[j * lx + i] - v).abs() / pe_v);
+                }
+            }
+            let q_exact = (0..l)
+                .map(|j| {
+                    let y = j as f64 + 0.5;
+                    4.0 * pe_v * y * (lf - y) / (lf * lf)
+                })
+                .sum::<f64>();
+            println!(
+                "empty channel L={l} Lx={lx} {method:?}: max|u_x - vx|/(Pe V) = {err:.2e}, \
+                 max|u_y| = {:.1e}, Q rel err = {:.1e}",
+                max_abs(&f.uy),
+                (f.flux() - q_exact).abs() / q_exact
+            );
+            assert!(err < 1e-12, "L={l}: {err}");
+            assert!(max_abs(&f.uy) < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn stokes_symmetric_ghost_would_leave_an_offset() {
+    // the failure mode the quadratic ghost removes: the linear ghost u_g = −u_0 gives an
+    // O(1/L²) offset. Solve that 1-D problem directly (tridiagonal) and check it is visibly off,
+    // so the round-off test above is a real discrimination.
+    let l = 32;
+    let lf = l as f64;
+    let g = 8.0 / (lf * lf);
+    // −u'' = g with rows [3, −1], [−1, 2, −1], ..., [−1, 3]
+    let mut a = vec![2.0; l];
+    a[0] = 3.0;
+    a[l - 1] = 3.0;
+    let mut b = vec![g; l];
+    let mut c = vec![-1.0; l];
+    for n in 1..l {
+        let m = c[n - 1] / a[n - 1];
+        a[n] -= m * c[n - 1];
+        b[n] -= m * b[n - 1];
+    }
+    let mut u = vec![0.0; l];
+    u[l - 1] = b[l - 1] / a[l - 1];
+    for n in (0..l - 1).rev() {
+        u[n] = (b[n] - c[n] * u[n + 1]) / a[n];
+    }
+    c.clear();
+    let err = (0..l)
+        .map(|j| {
+            let y = j as f64 + 0.5;
+            (u[j] - 4.0 * y * (lf - y) / (lf * lf)).abs()
+        })
+        .fold(0.0, f64::max);
+    println!("linear ghost L={l}: max offset {err:.2e} of the centreline speed");
+    assert!(err > 1e-4);
+}
+
+#[test]
+fn stokes_brinkman_profile_second_order() {
+    // fixed κL = 6 (κ = √(γ/η)), L = 16, 32, 64: error against the continuum Brinkman profile
+    let eta = 1.3;
+    let mut errs = vec![];
+    for &l in &[64usize, 128, 256] {
+        let lf = l as f64;
+        let gamma = eta * (6.0 / lf).powi(2);
+        let lx = 4;
+        let mut s = StokesSolver::new(l, lx, eta, gamma, None).unwrap();
+        let g = g_for_centreline(l, eta, gamma, 1.0);
+        let f = solve(&mut s, &vec![0.0; l * lx], &vec![0.0; (l + 1) * lx], g);
+        let mut e: f64 = 0.0;
+        for j in 0..l {
+            let y = j as f64 + 0.5;
+            e = e.max((f.ux[j * lx] - channel_profile(l, eta, gamma, g, y)).abs());
+        }
+        errs.push(e);
+    }
+    let r1 = errs[0] / errs[1];
+    let r2 = errs[1] / errs[2];
+    println!(
+        "Brinkman κL=6: max err (centreline 1) {:.3e} {:.3e} {:.3e}, ratios {r1:.3} {r2:.3}",
+        errs[0], errs[1], errs[2]
+    );
+    assert!(
+        (3.7..4.3).contains(&r1) && (3.7..4.3).contains(&r2),
+        "{r1} {r2}"
+    );
+}
+
+/// ψ = cos(qx) Y(y), Y = (1 − cos(2πy/L))² (ψ = ψ' = 0 at both walls); f = −η∇²u + γu (p = 0).
+fn mode_case(
+    l: usize,
+    lx: usize,
+    eta: f64,
+    gamma: f64,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let a = 2.0 * std::f64::consts::PI / l as f64;
+    let q = 2.0 * std::f64::consts::PI / lx as f64;
+    let y0 = |y: f64| 1.5 - 2.0 * (a * y).cos() + 0.5 * (2.0 * a * y).cos();
+    let y1 = |y: f64| 2.0 * a * (a * y).sin() - a * (2.0 * a * y).sin();
+    let y2 = |y: f64| 2.0 * a * a * (a * y).cos() - 2.0 * a * a * (2.0 * a * y).cos();
+    let y3 = |y: f64| -2.0 * a.powi(3) * (a * y).sin() + 4.0 * a.powi(3) * (2.0 * a * y).sin();
+    let (mut fx, mut fy) = (vec![0.0; l * lx], vec![0.0; (l + 1) * lx]);
+    let (mut ux, mut uy) = (vec![0.0; l * lx], vec![0.0; (l + 1) * lx]);
+    for j in 0..l {
+        let y = j as f64 + 0.5;
+        for i in 0..lx {
+            let c = (q * i as f64).cos();
+            ux[j * lx + i] = c * y1(y);
+            fx[j * lx + i] = -eta * c * (y3(y) - q * q * y1(y)) + gamma * c * y1(y);
+        }
+    }
+    for j in 1..l {
+        let y = j as f64;
+        for i in 0..lx {
+            let sn = q * (q * (i as f64 + 0.5)).sin();
+            uy[j * lx + i] = sn * y0(y);
+            fy[j * lx + i] = -eta * sn * (y2(y) - q * q * y0(y)) + gamma * sn * y0(y);
+        }
+    }
+    (fx, fy, ux, uy)
+}
+
+#[test]
+fn stokes_fourier_mode_second_order() {
+    for &(eta, gl2) in &[(1.0, 0.0), (0.7, 20.0)] {
+        let mut errs = vec![];
+        for &l in &[16usize, 32, 64] {
+            let lx = 2 * l;
+            let gamma = eta * gl2 / (l * l) as f64;
+            let (fx, fy, ux, uy) = mode_case(l, lx, eta, gamma);
+            let mut s = StokesSolver::new(l, lx, eta, gamma, None).unwrap();
+            let f = solve(&mut s, &fx, &fy, 0.0);
+            let scale = max_abs(&ux).max(max_abs(&uy));
+            let e =
+                f.ux.iter()
+                    .zip(&ux)
+                    .chain(f.uy.iter().zip(&uy))
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+                    / scale;
+            errs.push(e);
+        }
+        let r1 = errs[0] / errs[1];
+        let r2 = errs[1] / errs[2];
+        println!(
+            "Fourier mode (γL²/η = {gl2}): rel max err {:.3e} {:.3e} {:.3e}, ratios {r1:.3} {r2:.3}",
+            errs[0],
+            errs[1],
+            errs[2]
+        );
+        assert!(
+            (3.5..4.5).contains(&r1) && (3.5..4.5).contains(&r2),
+            "{r1} {r2}"
+        );
+    }
+}
+
+fn configs(l: usize, lx: usize) -> Vec<(&'static str, f64, Option<Vec<f64>>)> {
+    let obst = disc(l, lx, lx as f64 * 0.4, l as f64 * 0.45, 4.5, 50.0);
+    vec![
+        ("plain", 0.0, None),
+        ("friction", 0.03, None),
+        ("obstacle", 0.0, Some(obst.clone())),
+        ("friction+obstacle", 0.03, Some(obst)),
+    ]
+}
+
+#[test]
+fn stokes_divergence_and_energy_identity_roundoff() {
+    let (l, lx, eta) = (24usize, 40usize, 0.8);
+    for (name, gamma, obst) in configs(l, lx) {
+        let mut s = StokesSolver::new(l, lx, eta, gamma, obst.as_deref()).unwrap();
+        assert_eq!(s.is_sparse(), obst.is_some());
+        let (fx, fy) = random_forces(l, lx, 7);
+        let g = 0.05;
+        let f = solve(&mut s, &fx, &fy, g);
+        let div = f.max_divergence();
+        let e = s.energy(&fx, &fy, g, &f);
+        let diss = e.viscous + e.friction + e.obstacle;
+        let rel = (e.power - diss).abs() / e.power.abs();
+        println!(
+            "{name}: max|div u| = {div:.1e} (max|u| {:.2e}), energy rel mismatch {rel:.1e} \
+             (power {:.4e}, viscous {:.3e}, friction {:.3e}, obstacle {:.3e})",
+            max_abs(&f.ux).max(max_abs(&f.uy)),
+            e.power,
+            e.viscous,
+            e.friction,
+            e.obstacle
+        );
+        assert!(div <= 1e-12, "{name}: {div}");
+        assert!(rel <= 1e-12, "{name}: {rel}");
+        if gamma > 0.0 {
+            assert!(e.friction > 1e-3 * e.power);
+        }
+        if obst.is_some() {
+            assert!(e.obstacle > 1e-3 * e.power);
+        }
+        // a perturbed velocity breaks the identity (the check can fail)
+        let mut p = f.clone();
+        p.ux[5] *= 1.01;
+        let ep = s.energy(&fx, &fy, g, &p);
+        let relp = (ep.power - ep.viscous - ep.friction - ep.obstacle).abs() / ep.power.abs();
+        assert!(relp > 1e-8, "{name}: perturbed {relp}");
+    }
+}
+
+#[test]
+fn stokes_fourier_and_sparse_agree() {
+    let (l, lx, eta) = (48usize, 30usize, 1.1);
+    for gamma in [0.0, 0.2] {
+        let (fx, fy) = random_forces(l, lx, 3);
+        let mut a = StokesSolver::new(l, lx, eta, gamma, None).unwrap();
+        let mut b = StokesSolver::with_method(l, lx, eta, gamma, None, Method::Sparse).unwrap();
+        assert!(!a.is_sparse() && b.is_sparse());
+        let fa = solve(&mut a, &fx, &fy, 0.3);
+        let fb = solve(&mut b, &fx, &fy, 0.3);
+        let scale = max_abs(&fa.psi);
+        let d = fa
+            .psi
+            .iter()
+            .zip(&fb.psi)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        // the same without the refinement step (for the docs)
+        b.set_refinement(0);
+        let fc = solve(&mut b, &fx, &fy, 0.3);
+        let d0 = fa
+            .psi
+            .iter()
+            .zip(&fc.psi)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        println!(
+            "γ={gamma}: Fourier vs sparse max|Δψ|/max|ψ| = {:.1e} (sparse unrefined {:.1e})",
+            d / scale,
+            d0 / scale
+        );
+        assert!(d <= 1e-13 * scale);
+    }
+}
+
+#[test]
+fn stokes_obstacle_disc_holds_the_fluid_and_the_flow_goes_around() {
+    let (l, lx, eta) = (64usize, 128usize, 1.0);
+    let (xc, yc, rad) = (64.0, 32.0, 8.0);
+    let uc = 1.0;
+    let g = g_for_centreline(l, eta, 0.0, uc);
+    let chi = disc(l, lx, xc, yc, rad, 1e4);
+    let mut s = StokesSolver::new(l, lx, eta, 0.0, Some(&chi)).unwrap();
+    let f = solve(&mut s, &vec![0.0; l * lx], &vec![0.0; (l + 1) * lx], g);
+    let mut us = vec![0.0; l * lx];
+    let mut vs = vec![0.0; l * lx];
+    faces_to_sites(&f, &mut us, &mut vs).unwrap();
+    let mut inside: f64 = 0.0;
+    for k in 0..l * lx {
+        if chi[k] > 0.0 {
+            inside = inside.max(us[k].hypot(vs[k]));
+        }
+    }
+    // through the column at the disc centre, the flux passes outside the disc
+    let col = xc as usize;
+    let q = f.flux();
+    let q_out: f64 = (0..l)
+        .filter(|&j| ((j as f64 + 0.5) - yc).abs() > rad)
+        .map(|j| f.ux[j * lx + col])
+        .sum();
+    // deflection: upstream above the centre the fluid rises, downstream it falls
+    let up = f.uy[(yc as usize + 4) * lx + (xc - rad - 3.0) as usize];
+    let down = f.uy[(yc as usize + 4) * lx + (xc + rad + 2.0) as usize];
+    let q0 = 2.0 / 3.0 * uc * l as f64;
+    println!(
+        "obstacle disc R=8, χ=1e4: max speed inside {:.2e} of centreline; Q/Q0 = {:.3}, \
+         flux outside the disc at its centre column {:.5} of Q; u_y upstream {up:.3e}, downstream {down:.3e}",
+        inside / uc,
+        q / q0,
+        q_out / q
+    );
+    assert!(inside <= 1e-3 * uc);
+    assert!(q > 0.0 && q < q0);
+    assert!((q_out / q - 1.0).abs() < 1e-3);
+    assert!(up > 1e-3 * uc && down < -1e-3 * uc);
+}
+
+#[test]
+fn stokes_bad_input_is_a_config_error() {
+    let key = |r: Result<StokesSolver>| match r {
+        Err(Error::Config { key, .. }) => key,
+        other => panic!("expected a config error, got {other:?}"),
+    };
+    assert_eq!(key(StokesSolver::new(1, 8, 1.0, 0.0, None)), "L");
+    assert_eq!(key(StokesSolver::new(8, 1, 1.0, 0.0, None)), "Lx");
+    assert_eq!(key(StokesSolver::new(8, 8, 0.0, 0.0, None)), "eta");
+    assert_eq!(key(StokesSolver::new(8, 8, f64::NAN, 0.0, None)), "eta");
+    assert_eq!(key(StokesSolver::new(8, 8, 1.0, -0.1, None)), "friction");
+    assert_eq!(
+        key(StokesSolver::new(8, 8, 1.0, 0.0, Some(&[0.0; 63]))),
+        "obstacle"
+    );
+    let mut neg = vec![0.0; 64];
+    neg[3] = -1.0;
+    assert_eq!(
+        key(StokesSolver::new(8, 8, 1.0, 0.0, Some(&neg))),
+        "obstacle"
+    );
+    let mut s = StokesSolver::new(8, 8, 1.0, 0.0, None).unwrap();
+    let mut f = s.new_flow();
+    let e = s.solve(&[0.0; 63], &[0.0; 72], 0.0, &mut f).unwrap_err();
+    assert!(matches!(e, Error::Config { ref key, .. } if key == "fx"));
+    let e = s.solve(&[0.0; 64], &[0.0; 64], 0.0, &mut f).unwrap_err();
+    assert!(matches!(e, Error::Config { ref key, .. } if key == "fy"));
+    let e = s
+        .solve(&[0.0; 64], &[0.0; 72], f64::INFINITY, &mut f)
+        .unwrap_err();
+    assert!(matches!(e, Error::Config { ref key, .. } if key == "G"));
+}
+
+#[test]
+fn stokes_site_face_averages() {
+    let (l, lx) = (3usize, 4usize);
+    let fx: Vec<f64> = (0..l * lx).map(|k| k as f64).collect();
+    let fy: Vec<f64> = (0..l * lx).map(|k| (k * k) as f64).collect();
+    let (mut ax, mut ay) = (vec![9.0; l * lx], vec![9.0; (l + 1) * lx]);
+    sites_to_faces(l, lx, &fx, &fy, &mut ax, &mut ay).unwrap();
+    // face x = 0 of row 1 lies between sites c = 3 (periodic image) and c = 0
+    assert_eq!(ax[lx], 0.5 * (fx[lx + 3] + fx[lx]));
+    assert_eq!(ax[lx + 2], 0.5 * (fx[lx + 1] + fx[lx + 2]));
+    assert_eq!(ay[2 * lx + 1], 0.5 * (fy[lx + 1] + fy[2 * lx + 1]));
+    assert!(ay[..lx].iter().chain(&ay[l * lx..]).all(|v| *v == 0.0));
+}
