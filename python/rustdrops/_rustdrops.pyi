@@ -12,6 +12,17 @@ def default_dt(
     d: float, dynamics: str, eps: float, xi: float, m: float, laplacian: str
 ) -> float: ...
 def n_for_packing(params: dict[str, Any], packing_fraction: float) -> int: ...
+def flow_solve(
+    fx: npt.NDArray[np.float64],
+    fy: npt.NDArray[np.float64],
+    eta: float,
+    friction: float,
+    g: float,
+    obstacle: npt.NDArray[np.float64] | None = None,
+    repeat: int = 1,
+) -> tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], float, float
+]: ...
 
 class Engine:
     n: int

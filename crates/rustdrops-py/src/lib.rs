@@ -444,5 +444,80 @@ fn _rustdrops(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_dt, m)?)?;
     m.add_function(wrap_pyfunction!(n_for_packing, m)?)?;
     m.add_function(wrap_pyfunction!(reference_kernel_seconds, m)?)?;
+    m.add_function(wrap_pyfunction!(flow_solve, m)?)?;
     Ok(())
+}
+
+/// Stokes/Brinkman flow in the channel (rustdrops_core::stokes; grid positions in
+/// python/rustdrops/flow.py). fx: (L, Lx) on the u_x faces, fy: (L+1, Lx) on the u_y faces,
+/// obstacle: (L, Lx) at the sites or None. Returns (u_x, u_y, psi, setup_s, solve_s): the solver is
+/// built (and factored) once, then the solve is repeated `repeat` times (timing; same result);
+/// `solve_s` is the mean time of one solve. The GIL is released during setup and solves.
+#[pyfunction]
+#[pyo3(signature = (fx, fy, eta, friction, g, obstacle=None, repeat=1))]
+#[allow(clippy::too_many_arguments)]
+fn flow_solve<'py>(
+    py: Python<'py>,
+    fx: numpy::PyReadonlyArray2<'py, f64>,
+    fy: numpy::PyReadonlyArray2<'py, f64>,
+    eta: f64,
+    friction: f64,
+    g: f64,
+    obstacle: Option<numpy::PyReadonlyArray2<'py, f64>>,
+    repeat: usize,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    f64,
+    f64,
+)> {
+    use numpy::PyUntypedArrayMethods;
+    let (l, lx) = (fx.shape()[0], fx.shape()[1]);
+    if fy.shape() != [l + 1, lx] {
+        return Err(raise(
+            py,
+            Error::config(
+                "fy",
+                format!("has shape {:?}, expected ({}, {lx})", fy.shape(), l + 1),
+            ),
+        ));
+    }
+    let fxv: Vec<f64> = fx.as_array().iter().copied().collect();
+    let fyv: Vec<f64> = fy.as_array().iter().copied().collect();
+    let obs: Option<Vec<f64>> = match &obstacle {
+        Some(o) => {
+            if o.shape() != [l, lx] {
+                return Err(raise(
+                    py,
+                    Error::config(
+                        "obstacle",
+                        format!("has shape {:?}, expected ({l}, {lx})", o.shape()),
+                    ),
+                ));
+            }
+            Some(o.as_array().iter().copied().collect())
+        }
+        None => None,
+    };
+    let res = py.detach(|| -> core::Result<(core::stokes::Flow, f64, f64)> {
+        let t0 = std::time::Instant::now();
+        let mut s = core::stokes::StokesSolver::new(l, lx, eta, friction, obs.as_deref())?;
+        let mut out = s.new_flow();
+        let setup = t0.elapsed().as_secs_f64();
+        let t1 = std::time::Instant::now();
+        for _ in 0..repeat.max(1) {
+            s.solve(&fxv, &fyv, g, &mut out)?;
+        }
+        let solve = t1.elapsed().as_secs_f64() / repeat.max(1) as f64;
+        Ok((out, setup, solve))
+    });
+    let (out, setup, solve) = res.map_err(|e| raise(py, e))?;
+    Ok((
+        out.ux.into_pyarray(py).reshape([l, lx])?,
+        out.uy.into_pyarray(py).reshape([l + 1, lx])?,
+        out.psi.into_pyarray(py).reshape([l + 1, lx])?,
+        setup,
+        solve,
+    ))
 }

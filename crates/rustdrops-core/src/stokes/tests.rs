@@ -141,12 +141,14 @@ fn stokes_brinkman_profile_second_order() {
     );
 }
 
-/// ψ = cos(qx) Y(y), Y = (1 − cos(2πy/L))² (ψ = ψ' = 0 at both walls); f = −η∇²u + γu (p = 0).
+/// ψ = cos(qx) Y(y), Y = (1 − cos(2πy/L))² (ψ = ψ' = 0 at both walls); f = −η∇²u + γu + ∇p with
+/// p = P sin(qx)(1 + cos(2πy/L)) (nonzero along the walls, where the W weight acts) or p = 0.
 fn mode_case(
     l: usize,
     lx: usize,
     eta: f64,
     gamma: f64,
+    pressure: f64,
 ) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
     let a = 2.0 * std::f64::consts::PI / l as f64;
     let q = 2.0 * std::f64::consts::PI / lx as f64;
@@ -161,7 +163,9 @@ fn mode_case(
         for i in 0..lx {
             let c = (q * i as f64).cos();
             ux[j * lx + i] = c * y1(y);
-            fx[j * lx + i] = -eta * c * (y3(y) - q * q * y1(y)) + gamma * c * y1(y);
+            fx[j * lx + i] = -eta * c * (y3(y) - q * q * y1(y))
+                + gamma * c * y1(y)
+                + pressure * q * c * (1.0 + (a * y).cos());
         }
     }
     for j in 1..l {
@@ -169,7 +173,8 @@ fn mode_case(
         for i in 0..lx {
             let sn = q * (q * (i as f64 + 0.5)).sin();
             uy[j * lx + i] = sn * y0(y);
-            fy[j * lx + i] = -eta * sn * (y2(y) - q * q * y0(y)) + gamma * sn * y0(y);
+            fy[j * lx + i] = -eta * sn * (y2(y) - q * q * y0(y)) + gamma * sn * y0(y)
+                - pressure * a * (a * y).sin() * (q * (i as f64 + 0.5)).sin();
         }
     }
     (fx, fy, ux, uy)
@@ -177,12 +182,14 @@ fn mode_case(
 
 #[test]
 fn stokes_fourier_mode_second_order() {
-    for &(eta, gl2) in &[(1.0, 0.0), (0.7, 20.0)] {
+    // (η, γL²/η, P·L²/η): ∂p/∂x = Pq ≈ 2× the viscous force density (~ 6η a³) for PL²/η = 1000
+    for &(eta, gl2, pl3) in &[(1.0, 0.0, 0.0), (0.7, 20.0, 0.0), (1.0, 0.0, 1000.0)] {
         let mut errs = vec![];
         for &l in &[16usize, 32, 64] {
             let lx = 2 * l;
             let gamma = eta * gl2 / (l * l) as f64;
-            let (fx, fy, ux, uy) = mode_case(l, lx, eta, gamma);
+            let pressure = eta * pl3 / (l * l) as f64;
+            let (fx, fy, ux, uy) = mode_case(l, lx, eta, gamma, pressure);
             let mut s = StokesSolver::new(l, lx, eta, gamma, None).unwrap();
             let f = solve(&mut s, &fx, &fy, 0.0);
             let scale = max_abs(&ux).max(max_abs(&uy));
@@ -198,7 +205,7 @@ fn stokes_fourier_mode_second_order() {
         let r1 = errs[0] / errs[1];
         let r2 = errs[1] / errs[2];
         println!(
-            "Fourier mode (γL²/η = {gl2}): rel max err {:.3e} {:.3e} {:.3e}, ratios {r1:.3} {r2:.3}",
+            "Fourier mode (γL²/η = {gl2}, PL²/η = {pl3}): rel max err {:.3e} {:.3e} {:.3e}, ratios {r1:.3} {r2:.3}",
             errs[0],
             errs[1],
             errs[2]
@@ -381,4 +388,53 @@ fn stokes_site_face_averages() {
     assert_eq!(ax[lx + 2], 0.5 * (fx[lx + 1] + fx[lx + 2]));
     assert_eq!(ay[2 * lx + 1], 0.5 * (fy[lx + 1] + fy[2 * lx + 1]));
     assert!(ay[..lx].iter().chain(&ay[l * lx..]).all(|v| *v == 0.0));
+}
+
+#[test]
+fn stokes_gradient_force_leaks_only_through_the_wall_weight() {
+    // A discrete gradient force f = ∇_h φ (φ at the sites) is absorbed by the pressure except in
+    // the two wall rows of u_x, where the W weight (3/4) breaks Cᵀ∇_h = 0: with those rows of f
+    // divided by 3/4 (so that W f is the discrete gradient) the flow vanishes to round-off;
+    // as it is, it drives a small flow, falling like O(h²) (measured).
+    let eta = 1.0;
+    let mut leaks = vec![];
+    for &l in &[16usize, 32, 64] {
+        let lx = 2 * l;
+        let a = 2.0 * std::f64::consts::PI / l as f64;
+        let q = 2.0 * std::f64::consts::PI / lx as f64;
+        // amplitude so that max|∇φ| ~ 1/L² (the scale of the forces behind O(1) flows)
+        let amp = 1.0 / (q * (l * l) as f64);
+        let phi = |c: usize, r: usize| {
+            amp * (q * (c as f64 + 0.5)).sin() * (1.0 + (a * (r as f64 + 0.5)).cos())
+        };
+        let mut fx = vec![0.0; l * lx];
+        let mut fy = vec![0.0; (l + 1) * lx];
+        for j in 0..l {
+            for i in 0..lx {
+                fx[j * lx + i] = phi(i, j) - phi((i + lx - 1) % lx, j);
+            }
+        }
+        for j in 1..l {
+            for i in 0..lx {
+                fy[j * lx + i] = phi(i, j) - phi(i, j - 1);
+            }
+        }
+        let fmax = max_abs(&fx).max(max_abs(&fy));
+        let mut s = StokesSolver::new(l, lx, eta, 0.0, None).unwrap();
+        let f = solve(&mut s, &fx, &fy, 0.0);
+        let leak = max_abs(&f.ux).max(max_abs(&f.uy)) * eta / (fmax * (l * l) as f64);
+        let mut fx0 = fx.clone();
+        for k in (0..lx).chain((l - 1) * lx..l * lx) {
+            fx0[k] /= WALL_WEIGHT;
+        }
+        let f0 = solve(&mut s, &fx0, &fy, 0.0);
+        let rest = max_abs(&f0.ux).max(max_abs(&f0.uy)) * eta / (fmax * (l * l) as f64);
+        println!("gradient force L={l}: max|u| η/(max|f| L²) = {leak:.3e}; wall rows of f divided by W: {rest:.1e}");
+        assert!(rest < 1e-13, "{rest}");
+        assert!(leak > 1e-6);
+        leaks.push(leak);
+    }
+    let (r1, r2) = (leaks[0] / leaks[1], leaks[1] / leaks[2]);
+    println!("gradient-force leak ratios {r1:.3} {r2:.3}");
+    assert!(r1 > 3.0 && r2 > 3.0, "{r1} {r2}");
 }
