@@ -346,8 +346,11 @@ impl Fourier {
 
     /// Solves in place on the dof vector (rows j = 1..L−1 of ψ, then Q) for the k ≠ 0 part
     /// (ψ with zero x-mean; Q = 0).
-    fn solve(&mut self, l: usize, lx: usize, x: &mut [f64]) {
+    /// `full`: solve the k = 0 mode too, in ψ space (the whole ψ system; used as the
+    /// preconditioner in the PCG measurement of the tests).
+    fn solve(&mut self, l: usize, lx: usize, x: &mut [f64], full: bool) {
         let nk = self.nk;
+        let bq = x[(l - 1) * lx];
         for j in 1..l {
             self.row.copy_from_slice(&x[(j - 1) * lx..j * lx]);
             self.r2c
@@ -361,8 +364,13 @@ impl Fourier {
         // the k = 0 mode (mean flow, flux) is solved separately in velocity space
         // (`solve_mean`): zero it here, and the top-wall row (only k = 0 lives there).
         self.spec[(l - 1) * nk..l * nk].fill(Complex::new(0.0, 0.0));
-        for n in 0..l - 1 {
-            self.spec[n * nk] = Complex::new(0.0, 0.0);
+        if full {
+            // ψ(·, L) = Q for all i: its k = 0 bin is Σ_i b = b_Q
+            self.spec[(l - 1) * nk] = Complex::new(bq, 0.0);
+        } else {
+            for n in 0..l - 1 {
+                self.spec[n * nk] = Complex::new(0.0, 0.0);
+            }
         }
         // forward substitution, unit lower triangular, all modes at once
         for n in 0..l {
@@ -405,7 +413,11 @@ impl Fourier {
             }
         }
         let inv = 1.0 / lx as f64;
-        x[(l - 1) * lx] = 0.0;
+        x[(l - 1) * lx] = if full {
+            self.spec[(l - 1) * nk].re * inv
+        } else {
+            0.0
+        };
         for j in 1..l {
             let s = &mut self.spec[(j - 1) * nk..j * nk];
             s[0].im = 0.0;
@@ -918,7 +930,7 @@ impl StokesSolver {
         Self::curl_t_apply(l, lx, &self.vel, &mut self.rhs);
         self.dof.copy_from_slice(&self.rhs);
         if let Some(f) = self.fourier.as_mut() {
-            f.solve(l, lx, &mut self.dof);
+            f.solve(l, lx, &mut self.dof, false);
             f.solve_mean(l, lx, fx, g, &mut self.ubar);
         } else if self.sparse.is_some() {
             self.ubar.fill(0.0);

@@ -438,3 +438,76 @@ fn stokes_gradient_force_leaks_only_through_the_wall_weight() {
     println!("gradient-force leak ratios {r1:.3} {r2:.3}");
     assert!(r1 > 3.0 && r2 > 3.0, "{r1} {r2}");
 }
+
+/// PCG on the obstacle system Cᵀ M C ψ = b preconditioned by the obstacle-free FFT solve (the
+/// alternative to the sparse Cholesky): iterations to a relative residual `tol`.
+fn pcg_iterations(s: &mut StokesSolver, b: &[f64], tol: f64, max_it: usize) -> usize {
+    let (l, lx) = (s.l, s.lx);
+    let n = b.len();
+    let mut pre = Fourier::new(l, lx, s.eta, s.friction).unwrap();
+    let apply = |s: &StokesSolver, x: &[f64], out: &mut [f64]| {
+        let mut vel = vec![0.0; (2 * l - 1) * lx];
+        let mut mv = vel.clone();
+        StokesSolver::curl_apply(l, lx, x, &mut vel);
+        s.m_apply(&vel, &mut mv);
+        StokesSolver::curl_t_apply(l, lx, &mv, out);
+    };
+    let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(x, y)| x * y).sum::<f64>();
+    let mut x = vec![0.0; n];
+    let mut r = b.to_vec();
+    let mut z = r.clone();
+    pre.solve(l, lx, &mut z, true);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let bn = dot(b, b).sqrt();
+    let mut ap = vec![0.0; n];
+    for it in 1..=max_it {
+        apply(s, &p, &mut ap);
+        let alpha = rz / dot(&p, &ap);
+        for k in 0..n {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * ap[k];
+        }
+        if dot(&r, &r).sqrt() <= tol * bn {
+            return it;
+        }
+        z.copy_from_slice(&r);
+        pre.solve(l, lx, &mut z, true);
+        let rz2 = dot(&r, &z);
+        for k in 0..n {
+            p[k] = z[k] + rz2 / rz * p[k];
+        }
+        rz = rz2;
+    }
+    max_it
+}
+
+#[test]
+fn stokes_pcg_alternative_needs_many_iterations() {
+    // measured to choose the obstacle solver: with a disc of χ = 1e4 η the FFT-preconditioned CG
+    // needs far more iterations than the cost of the sparse solve in FFT solves (docs).
+    let eta = 1.0;
+    for &(l, rad, chi) in &[(64usize, 4.0, 1e2), (64, 4.0, 1e4), (128, 8.0, 1e4)] {
+        let lx = l;
+        let c = l as f64 / 2.0;
+        let obst = disc(l, lx, c, c, rad, chi);
+        let mut s = StokesSolver::new(l, lx, eta, 0.0, Some(&obst)).unwrap();
+        // the full ψ-space preconditioner is exact without an obstacle (1 iteration)
+        let (fx, fy) = random_forces(l, lx, 9);
+        let mut vel = vec![0.0; (2 * l - 1) * lx];
+        for j in 0..l {
+            for i in 0..lx {
+                vel[j * lx + i] = wall_w(j, l) * fx[j * lx + i];
+            }
+        }
+        vel[l * lx..].copy_from_slice(&fy[lx..l * lx]);
+        let mut b = vec![0.0; (l - 1) * lx + 1];
+        StokesSolver::curl_t_apply(l, lx, &vel, &mut b);
+        let mut s0 = StokesSolver::new(l, lx, eta, 0.0, None).unwrap();
+        let it0 = pcg_iterations(&mut s0, &b, 1e-10, 50);
+        let it = pcg_iterations(&mut s, &b, 1e-10, 2000);
+        println!("PCG (FFT preconditioner) L={l}, disc R={rad} χ={chi:.0e}: {it} iterations to 1e-10 (no obstacle: {it0})");
+        assert!(it0 <= 2, "{it0}");
+        assert!(it > 10);
+    }
+}
