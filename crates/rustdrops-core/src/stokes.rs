@@ -814,53 +814,53 @@ impl StokesSolver {
         self.refine = steps;
     }
 
-    /// vel = C ψ (velocity dofs: u_x rows 0..L−1, then u_y rows 1..L−1).
+    /// vel = C ψ (velocity dofs: u_x rows 0..L−1, then u_y rows 1..L−1). Written without
+    /// per-entry branches or modulo (the hot loop of every solve).
     fn curl_apply(l: usize, lx: usize, x: &[f64], vel: &mut [f64]) {
         let q = x[(l - 1) * lx];
-        let psi = |i: usize, j: usize| -> f64 {
-            if j == 0 {
-                0.0
-            } else if j == l {
-                q
-            } else {
-                x[(j - 1) * lx + i]
-            }
-        };
+        let (vx, vy) = vel.split_at_mut(l * lx);
         for j in 0..l {
-            for i in 0..lx {
-                vel[j * lx + i] = psi(i, j + 1) - psi(i, j);
+            let out = &mut vx[j * lx..(j + 1) * lx];
+            match (j, j + 1 == l) {
+                (0, true) => out.fill(q),
+                (0, false) => out.copy_from_slice(&x[..lx]),
+                (_, true) => {
+                    for (o, b) in out.iter_mut().zip(&x[(j - 1) * lx..j * lx]) {
+                        *o = q - b;
+                    }
+                }
+                _ => {
+                    let (lo, up) = (&x[(j - 1) * lx..j * lx], &x[j * lx..(j + 1) * lx]);
+                    for ((o, a), b) in out.iter_mut().zip(up).zip(lo) {
+                        *o = a - b;
+                    }
+                }
             }
         }
         for j in 1..l {
-            for i in 0..lx {
-                vel[l * lx + (j - 1) * lx + i] = psi(i, j) - psi((i + 1) % lx, j);
+            let row = &x[(j - 1) * lx..j * lx];
+            let out = &mut vy[(j - 1) * lx..j * lx];
+            for ((o, a), b) in out.iter_mut().zip(row).zip(&row[1..]) {
+                *o = a - b;
             }
+            out[lx - 1] = row[lx - 1] - row[0];
         }
     }
 
     /// x = Cᵀ vel.
     fn curl_t_apply(l: usize, lx: usize, vel: &[f64], x: &mut [f64]) {
-        x.fill(0.0);
-        for j in 0..l {
-            for i in 0..lx {
-                let a = vel[j * lx + i];
-                if j + 1 < l {
-                    x[j * lx + i] += a;
-                } else {
-                    x[(l - 1) * lx] += a;
-                }
-                if j >= 1 {
-                    x[(j - 1) * lx + i] -= a;
-                }
-            }
-        }
+        let (vx, vy) = vel.split_at(l * lx);
+        // ψ row j (1..L−1) gets u_x row j−1 minus u_x row j, plus u_y(i) − u_y(i−1) of row j
         for j in 1..l {
-            for i in 0..lx {
-                let a = vel[l * lx + (j - 1) * lx + i];
-                x[(j - 1) * lx + i] += a;
-                x[(j - 1) * lx + (i + 1) % lx] -= a;
+            let out = &mut x[(j - 1) * lx..j * lx];
+            let (below, above) = (&vx[(j - 1) * lx..j * lx], &vx[j * lx..(j + 1) * lx]);
+            let uy = &vy[(j - 1) * lx..j * lx];
+            out[0] = below[0] - above[0] + uy[0] - uy[lx - 1];
+            for i in 1..lx {
+                out[i] = below[i] - above[i] + uy[i] - uy[i - 1];
             }
         }
+        x[(l - 1) * lx] = vx[(l - 1) * lx..].iter().sum();
     }
 
     /// out = M vel, M = W(−ηΔ_h + γ + χ) (same stencil as `m_row`).

@@ -511,3 +511,42 @@ fn stokes_pcg_alternative_needs_many_iterations() {
         assert!(it > 10);
     }
 }
+
+#[test]
+fn stokes_small_and_odd_grids() {
+    // odd Lx (no Nyquist bin), Lx = 2 (x-neighbours coincide), L = 2 (both u_x rows are wall
+    // rows): the FFT and sparse paths agree, the divergence and energy identity hold, and the
+    // empty channel is the parabola.
+    for &(l, lx) in &[(2usize, 2usize), (2, 5), (3, 3), (5, 7), (9, 2), (12, 15)] {
+        let (fx, fy) = random_forces(l, lx, (l * 100 + lx) as u64);
+        let mut a = StokesSolver::new(l, lx, 0.9, 0.1, None).unwrap();
+        let mut b = StokesSolver::with_method(l, lx, 0.9, 0.1, None, Method::Sparse).unwrap();
+        let fa = solve(&mut a, &fx, &fy, 0.2);
+        let fb = solve(&mut b, &fx, &fy, 0.2);
+        let scale = max_abs(&fa.ux).max(max_abs(&fa.uy));
+        let d = fa
+            .ux
+            .iter()
+            .zip(&fb.ux)
+            .chain(fa.uy.iter().zip(&fb.uy))
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(d <= 1e-13 * scale, "L={l} Lx={lx}: {d}");
+        assert!(fa.max_divergence() <= 1e-14 * scale.max(1.0));
+        let e = a.energy(&fx, &fy, 0.2, &fa);
+        let rel = (e.power - e.viscous - e.friction - e.obstacle).abs() / e.power.abs();
+        assert!(rel < 1e-13, "L={l} Lx={lx}: {rel}");
+        let mut c = StokesSolver::new(l, lx, 2.0, 0.0, None).unwrap();
+        let g = g_for_centreline(l, 2.0, 0.0, 1.0);
+        let f = solve(&mut c, &vec![0.0; l * lx], &vec![0.0; (l + 1) * lx], g);
+        for j in 0..l {
+            let y = j as f64 + 0.5;
+            let v = 4.0 * y * (l as f64 - y) / (l * l) as f64;
+            assert!(
+                (f.ux[j * lx] - v).abs() < 1e-14,
+                "L={l}: {} vs {v}",
+                f.ux[j * lx]
+            );
+        }
+    }
+}
