@@ -348,11 +348,31 @@ impl Fourier {
     /// (ψ with zero x-mean; Q = 0).
     /// `full`: solve the k = 0 mode too, in ψ space (the whole ψ system; used as the
     /// preconditioner in the PCG measurement of the tests).
-    fn solve(&mut self, l: usize, lx: usize, x: &mut [f64], full: bool) {
+    ///
+    /// `forces`: build the right-hand side rows Cᵀ W f directly from (fx, fy) instead of reading
+    /// them from `x` (one pass instead of four; G is uniform, i.e. k = 0 only, and not needed).
+    fn solve(
+        &mut self,
+        l: usize,
+        lx: usize,
+        x: &mut [f64],
+        full: bool,
+        forces: Option<(&[f64], &[f64])>,
+    ) {
         let nk = self.nk;
         let bq = x[(l - 1) * lx];
         for j in 1..l {
-            self.row.copy_from_slice(&x[(j - 1) * lx..j * lx]);
+            if let Some((fx, fy)) = forces {
+                let (wb, wa) = (wall_w(j - 1, l), wall_w(j, l));
+                let (below, above) = (&fx[(j - 1) * lx..j * lx], &fx[j * lx..(j + 1) * lx]);
+                let uy = &fy[j * lx..(j + 1) * lx];
+                self.row[0] = wb * below[0] - wa * above[0] + uy[0] - uy[lx - 1];
+                for i in 1..lx {
+                    self.row[i] = wb * below[i] - wa * above[i] + uy[i] - uy[i - 1];
+                }
+            } else {
+                self.row.copy_from_slice(&x[(j - 1) * lx..j * lx]);
+            }
             self.r2c
                 .process_with_scratch(
                     &mut self.row,
@@ -814,11 +834,10 @@ impl StokesSolver {
         self.refine = steps;
     }
 
-    /// vel = C ψ (velocity dofs: u_x rows 0..L−1, then u_y rows 1..L−1). Written without
+    /// (vx, vy) = C ψ (u_x rows 0..L−1; u_y rows 1..L−1). Written without
     /// per-entry branches or modulo (the hot loop of every solve).
-    fn curl_apply(l: usize, lx: usize, x: &[f64], vel: &mut [f64]) {
+    fn curl_apply(l: usize, lx: usize, x: &[f64], vx: &mut [f64], vy: &mut [f64]) {
         let q = x[(l - 1) * lx];
-        let (vx, vy) = vel.split_at_mut(l * lx);
         for j in 0..l {
             let out = &mut vx[j * lx..(j + 1) * lx];
             match (j, j + 1 == l) {
@@ -919,26 +938,26 @@ impl StokesSolver {
                 format!("output is {}x{}, expected {l}x{lx}", out.l, out.lx),
             ));
         }
-        // right-hand side Cᵀ W (f + G x̂) on the ψ dofs
-        for j in 0..l {
-            let w = wall_w(j, l);
-            for i in 0..lx {
-                self.vel[j * lx + i] = w * (fx[j * lx + i] + g);
-            }
-        }
-        self.vel[l * lx..].copy_from_slice(&fy[lx..l * lx]);
-        Self::curl_t_apply(l, lx, &self.vel, &mut self.rhs);
-        self.dof.copy_from_slice(&self.rhs);
         if let Some(f) = self.fourier.as_mut() {
-            f.solve(l, lx, &mut self.dof, false);
+            f.solve(l, lx, &mut self.dof, false, Some((fx, fy)));
             f.solve_mean(l, lx, fx, g, &mut self.ubar);
-        } else if self.sparse.is_some() {
+        } else {
+            // right-hand side Cᵀ W (f + G x̂) on the ψ dofs
+            for j in 0..l {
+                let w = wall_w(j, l);
+                for i in 0..lx {
+                    self.vel[j * lx + i] = w * (fx[j * lx + i] + g);
+                }
+            }
+            self.vel[l * lx..].copy_from_slice(&fy[lx..l * lx]);
+            Self::curl_t_apply(l, lx, &self.vel, &mut self.rhs);
             self.ubar.fill(0.0);
             self.sparse_solve_res(false);
             for _ in 0..self.refine {
                 // residual r = b − Cᵀ M C ψ, evaluated through the velocity (better conditioned
                 // than the assembled 13-point matrix), solved for the correction
-                Self::curl_apply(l, lx, &self.dof, &mut self.vel);
+                let (vx, vy) = self.vel.split_at_mut(l * lx);
+                Self::curl_apply(l, lx, &self.dof, vx, vy);
                 let (vel, mut mvel) = (
                     std::mem::take(&mut self.vel),
                     std::mem::take(&mut self.mvel),
@@ -971,15 +990,16 @@ impl StokesSolver {
                 run += self.ubar[j];
             }
         }
-        Self::curl_apply(l, lx, x, &mut self.vel);
-        for j in 0..l {
-            for i in 0..lx {
-                out.ux[j * lx + i] = self.ubar[j] + self.vel[j * lx + i];
-            }
-        }
         out.uy[..lx].fill(0.0);
         out.uy[l * lx..].fill(0.0);
-        out.uy[lx..l * lx].copy_from_slice(&self.vel[l * lx..]);
+        Self::curl_apply(l, lx, x, &mut out.ux, &mut out.uy[lx..l * lx]);
+        if self.fourier.is_some() {
+            for (row, ub) in out.ux.chunks_exact_mut(lx).zip(&self.ubar) {
+                for v in row {
+                    *v += ub;
+                }
+            }
+        }
         Ok(())
     }
 

@@ -448,7 +448,8 @@ fn pcg_iterations(s: &mut StokesSolver, b: &[f64], tol: f64, max_it: usize) -> u
     let apply = |s: &StokesSolver, x: &[f64], out: &mut [f64]| {
         let mut vel = vec![0.0; (2 * l - 1) * lx];
         let mut mv = vel.clone();
-        StokesSolver::curl_apply(l, lx, x, &mut vel);
+        let (vx, vy) = vel.split_at_mut(l * lx);
+        StokesSolver::curl_apply(l, lx, x, vx, vy);
         s.m_apply(&vel, &mut mv);
         StokesSolver::curl_t_apply(l, lx, &mv, out);
     };
@@ -456,7 +457,7 @@ fn pcg_iterations(s: &mut StokesSolver, b: &[f64], tol: f64, max_it: usize) -> u
     let mut x = vec![0.0; n];
     let mut r = b.to_vec();
     let mut z = r.clone();
-    pre.solve(l, lx, &mut z, true);
+    pre.solve(l, lx, &mut z, true, None);
     let mut p = z.clone();
     let mut rz = dot(&r, &z);
     let bn = dot(b, b).sqrt();
@@ -472,7 +473,7 @@ fn pcg_iterations(s: &mut StokesSolver, b: &[f64], tol: f64, max_it: usize) -> u
             return it;
         }
         z.copy_from_slice(&r);
-        pre.solve(l, lx, &mut z, true);
+        pre.solve(l, lx, &mut z, true, None);
         let rz2 = dot(&r, &z);
         for k in 0..n {
             p[k] = z[k] + rz2 / rz * p[k];
