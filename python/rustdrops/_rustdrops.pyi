@@ -21,6 +21,7 @@ __all__ = [
     "resolve_config",
     "auto_l_sub",
     "deformation_growth",
+    "flow_solve",
 ]
 
 def validate(params: dict[str, Any]) -> dict[str, Any]: ...
@@ -36,6 +37,17 @@ def n_for_packing(params: dict[str, Any], packing_fraction: float) -> int: ...
 def reference_kernel_seconds(n: int, w: int, h: int, steps: int, threads: int) -> float:
     """Wall seconds of `steps` steps of the tight reference kernel on n boxes of w x h sites
     (threads = 0: all cores); for `rustdrops bench`."""
+def flow_solve(
+    fx: npt.NDArray[np.float64],
+    fy: npt.NDArray[np.float64],
+    eta: float,
+    friction: float,
+    g: float,
+    obstacle: npt.NDArray[np.float64] | None = None,
+    repeat: int = 1,
+) -> tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], float, float
+]: ...
 
 @final
 class Engine:

@@ -24,6 +24,7 @@ pub mod rng;
 pub mod sim;
 pub mod spectral;
 pub mod stencil;
+pub mod stokes;
 pub mod subdomain;
 mod team;
 pub mod terms;
