@@ -7,7 +7,8 @@
 //! `checkpoint` (the versioned checkpoint header), `subdomain` (one droplet's box: storage, edge
 //! conditions, recentring, moments), `stencil` (Laplacians, flux-form advection), `terms` (the
 //! free-energy terms), `spectral` (box transforms), `fields` (shared fields gathered from all
-//! boxes: h), `flow` (flow-field providers), `integrate` (the integrators of one box), `sim` (the
+//! boxes: h), `flow` (flow-field providers), `stokes` (the Stokes/Brinkman solver on the channel
+//! grid, standalone so far), `integrate` (the integrators of one box), `sim` (the
 //! simulation: the step as phases on a team of workers, sampling, checkpoints).
 
 pub mod checkpoint;
