@@ -38,9 +38,10 @@ def test_fields_are_the_engine_schema() -> None:
 
 def test_groups() -> None:
     assert group_keys("physics") == ("L", "Lx", "R", "xi", "eps", "M", "d", "Pe",
-                                     "packing_fraction", "dynamics", "area_constraint", "mu_area")
+                                     "packing_fraction", "dynamics", "area_constraint", "mu_area",
+                                     "flow", "eta", "friction")
     assert group_keys("numerics") == ("dt", "L_sub", "subdomain_bc", "laplacian", "advection",
-                                      "integrator", "target_error")
+                                      "integrator", "flow_every", "target_error")
     assert group_keys("run_control") == ("t_relax", "t_sim", "sample_every", "seed", "centers",
                                          "frozen", "threads", "check_every")
     assert group_keys("outputs") == ("overlap_every", "overlap_dy", "snapshot_every",

@@ -136,6 +136,19 @@ class Simulation:
         """(label, phi_max): index of the dominant droplet per site (-1: none) and its phi."""
         return self._e.composite()
 
+    def velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fluid velocity now: ``u_x`` (L x Lx) on the vertical faces, entry ``[j, i]`` at
+        (x = i, y = j + 1/2), and ``u_y`` ((L + 1) x Lx) on the horizontal faces, entry
+        ``[j, i]`` at (x = i + 1/2, y = j) (zero on the walls, rows 0 and L). Under
+        ``flow = "imposed"`` the Poiseuille profile on the faces; under ``"stokes"`` the last
+        solved flow."""
+        return self._e.velocity()
+
+    def stream_function(self) -> np.ndarray:
+        """The streamfunction psi at the cell corners ((L + 1) x Lx, entry ``[j, i]`` at
+        (x = i, y = j)), psi = 0 on the lower wall: u_x = d_y psi, u_y = -d_x psi."""
+        return self._e.stream_function()
+
     def frozen(self) -> list[bool]:
         return list(self._e.frozen())
 

@@ -7,31 +7,12 @@
 
 use std::time::Instant;
 
-use rustdrops_core::params::{
-    Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, SubdomainBc,
-};
+use rustdrops_core::params::Params;
 use rustdrops_core::{InitSpec, Simulation};
 
 fn params(l: usize) -> Params {
-    Params {
-        l,
-        lx: l,
-        r: 8.0,
-        xi: 2.0,
-        eps: 0.05,
-        m: 0.1,
-        d: 0.5,
-        pe: 2.0,
-        dt: 0.5,
-        l_sub: 32,
-        dynamics: Dynamics::CahnHilliard,
-        area_constraint: AreaConstraint::Penalty,
-        mu_area: 1.0,
-        subdomain_bc: SubdomainBc::Periodic,
-        laplacian: Stencil::Five,
-        advection: Advection::Central2,
-        integrator: Integrator::Euler,
-    }
+    // Table S1 at d = 0.5: dt = 0.5, 32-site boxes, imposed flow, explicit Euler
+    Params::table_s1(l)
 }
 
 fn main() {

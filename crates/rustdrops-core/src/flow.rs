@@ -39,6 +39,10 @@ pub trait FlowProvider: Send + Sync {
     fn max_speed(&self, on: bool) -> f64;
     /// The parameters changed (e.g. Pe); rebuild what depends on them.
     fn set_params(&mut self, p: &Params) -> Result<()>;
+    /// The streamfunction at the cell corners ((L + 1) x Lx), where the provider has one.
+    fn stream_function(&self) -> Option<&[f64]> {
+        None
+    }
     /// Whether each step needs a global solve from the droplets' state before the boxes move.
     fn needs_solve(&self) -> bool {
         false
@@ -223,6 +227,164 @@ pub fn faces_from_stream(psi: &[f64], l: usize, lx: usize) -> (Vec<f64>, Vec<f64
         }
     }
     (ux, uy)
+}
+
+/// Quasi-static Stokes flow solved from the droplets (`flow = "stokes"`):
+/// 0 = eta lap u - gamma u - grad p + f + G x, div u = 0, no slip on the walls, with the force
+/// density f = -sum_i phi_i grad mu_i at the sites (central differences of each droplet's mu,
+/// which this provider computes from the state at the solve; its domain mean removed, since on
+/// the lattice it does not sum to zero exactly as in the continuum), averaged to the faces and
+/// solved by [`crate::stokes::StokesSolver`]. G gives the empty channel the centreline speed
+/// Pe V while the drive is on, and is zero during relaxation (the droplets' own forces still
+/// drive flow then). Solved every `flow_every` steps.
+pub struct Stokes {
+    solver: crate::stokes::StokesSolver,
+    out: crate::stokes::Flow,
+    terms: crate::terms::Terms,
+    nine: bool,
+    g_on: f64,
+    every: usize,
+    calls: usize,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    fxf: Vec<f64>,
+    fyf: Vec<f64>,
+    pad: Vec<f64>,
+    mu: Vec<f64>,
+}
+
+impl Stokes {
+    pub fn new(p: &Params) -> Result<Self> {
+        let solver = crate::stokes::StokesSolver::new(p.l, p.lx, p.eta, p.friction, None)?;
+        let out = solver.new_flow();
+        let n = p.l * p.lx;
+        Ok(Stokes {
+            solver,
+            out,
+            terms: crate::terms::Terms::new(p),
+            nine: p.laplacian == crate::params::Stencil::Nine,
+            g_on: crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax()),
+            every: p.flow_every.max(1),
+            calls: 0,
+            fx: vec![0.0; n],
+            fy: vec![0.0; n],
+            fxf: vec![0.0; n],
+            fyf: vec![0.0; n + p.lx],
+            pad: Vec::new(),
+            mu: Vec::new(),
+        })
+    }
+
+    /// The body force G of the drive (zero while relaxing).
+    pub fn drive(&self) -> f64 {
+        self.g_on
+    }
+
+    /// The last solved flow (face velocities and streamfunction).
+    pub fn solution(&self) -> &crate::stokes::Flow {
+        &self.out
+    }
+
+    /// The force density at the sites (L x Lx each, mean removed) of the last solve.
+    pub fn forces(&self) -> (&[f64], &[f64]) {
+        (&self.fx, &self.fy)
+    }
+
+    /// Add -phi grad mu of box `b` into the site forces.
+    fn add_forces(&mut self, b: &Subdomain, geo: &Geom, h: &HRows) {
+        use crate::stencil::Rows;
+        use crate::subdomain::{fill_ghosts, PAD};
+        let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
+        self.pad.clear();
+        self.pad.extend_from_slice(&b.phi);
+        self.mu.resize(self.pad.len(), 0.0);
+        let (xe, ye) = (geo.x_edge(), geo.y_edges(b.oy));
+        fill_ghosts(&mut self.pad, geo, xe, ye);
+        let win = crate::fields::Window::of(b, geo);
+        let t = &self.terms;
+        for r in 0..hh {
+            let o = (r + PAD) * s + PAD;
+            let out = &mut self.mu[o..][..w];
+            for (c0, c1, hs) in win.segments(h.row(b.oy as usize + r), w) {
+                let v = Rows::seg(&self.pad, s, r, c0, c1 - c0);
+                if self.nine {
+                    crate::terms::mu_row::<true, true>(&mut out[c0..c1], &v, hs, t);
+                } else {
+                    crate::terms::mu_row::<false, true>(&mut out[c0..c1], &v, hs, t);
+                }
+            }
+        }
+        fill_ghosts(&mut self.mu, geo, xe, ye);
+        for r in 0..hh {
+            let gy = b.oy as usize + r;
+            let o = (r + PAD) * s + PAD;
+            for c in 0..w {
+                let i = o + c;
+                let p = self.pad[i];
+                let gx = (win.x0 + c) % lx;
+                let k = gy * lx + gx;
+                self.fx[k] -= p * 0.5 * (self.mu[i + 1] - self.mu[i - 1]);
+                self.fy[k] -= p * 0.5 * (self.mu[i + s] - self.mu[i - s]);
+            }
+        }
+    }
+}
+
+impl FlowProvider for Stokes {
+    fn name(&self) -> &'static str {
+        "stokes"
+    }
+    fn view(&self, _on: bool) -> FlowView<'_> {
+        FlowView::Faces {
+            ux: &self.out.ux,
+            uy: &self.out.uy,
+        }
+    }
+    fn max_speed(&self, _on: bool) -> f64 {
+        self.out
+            .ux
+            .iter()
+            .chain(&self.out.uy)
+            .fold(0.0, |m, v| m.max(v.abs()))
+    }
+    fn set_params(&mut self, p: &Params) -> Result<()> {
+        self.g_on = crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax());
+        Ok(())
+    }
+    fn needs_solve(&self) -> bool {
+        true
+    }
+    fn stream_function(&self) -> Option<&[f64]> {
+        Some(&self.out.psi)
+    }
+    fn solve(&mut self, boxes: &[&Subdomain], geo: &Geom, h: &HRows, on: bool) -> Result<()> {
+        self.calls += 1;
+        if (self.calls - 1) % self.every != 0 {
+            return Ok(());
+        }
+        self.fx.fill(0.0);
+        self.fy.fill(0.0);
+        for b in boxes {
+            self.add_forces(b, geo, h);
+        }
+        let n = self.fx.len() as f64;
+        let (mx, my) = (
+            self.fx.iter().sum::<f64>() / n,
+            self.fy.iter().sum::<f64>() / n,
+        );
+        self.fx.iter_mut().for_each(|v| *v -= mx);
+        self.fy.iter_mut().for_each(|v| *v -= my);
+        crate::stokes::sites_to_faces(
+            geo.l,
+            geo.lx,
+            &self.fx,
+            &self.fy,
+            &mut self.fxf,
+            &mut self.fyf,
+        )?;
+        let g = if on { self.g_on } else { 0.0 };
+        self.solver.solve(&self.fxf, &self.fyf, g, &mut self.out)
+    }
 }
 
 #[cfg(test)]

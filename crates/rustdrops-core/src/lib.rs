@@ -32,6 +32,6 @@ pub mod terms;
 
 pub use error::{Error, Result};
 pub use params::{
-    Advection, AreaConstraint, Dynamics, Integrator, Params, Stencil, SubdomainBc, PHI0,
+    Advection, AreaConstraint, Dynamics, FlowModel, Integrator, Params, Stencil, SubdomainBc, PHI0,
 };
 pub use sim::{InitSpec, Obs, SampleBlock, SampleSpec, Simulation};

@@ -149,6 +149,17 @@ choice_enum! {
     }
 }
 
+choice_enum! {
+    /// Where the fluid velocity comes from.
+    FlowModel, key = "flow" {
+        /// The paper's imposed steady Poiseuille flow (no hydrodynamics).
+        Imposed = "imposed",
+        /// Quasi-static Stokes flow solved from the droplets' forces, with no-slip walls and the
+        /// drive G set from Pe (`crate::flow::Stokes`).
+        Stokes = "stokes",
+    }
+}
+
 /// Everything the engine needs, already resolved (no optional values). Each field is one entry
 /// of [`SCHEMA`] (`engine: true`); [`Params::fields`] and [`Params::from_values`] map between
 /// the two by the config key.
@@ -173,6 +184,14 @@ pub struct Params {
     pub laplacian: Stencil,
     pub advection: Advection,
     pub integrator: Integrator,
+    /// Flow model (imposed, or Stokes solved from the droplets).
+    pub flow: FlowModel,
+    /// Fluid viscosity eta of the Stokes flow (lattice units).
+    pub eta: f64,
+    /// Brinkman (Hele-Shaw) friction gamma of the Stokes flow.
+    pub friction: f64,
+    /// Solve the Stokes flow every this many steps.
+    pub flow_every: usize,
 }
 
 /// D* of [`Params::etd_bound`] (rounded down).
@@ -268,6 +287,12 @@ impl Params {
     }
     pub fn vmax(&self) -> f64 {
         self.pe * self.v_unit()
+    }
+    /// Capillary number of the Stokes flow, Ca = eta gamma_w R / sigma with the empty channel's
+    /// wall shear rate gamma_w = 4 Pe V / L (reported for any flow model).
+    pub fn capillary(&self) -> f64 {
+        let gw = 4.0 * self.vmax() / self.l as f64;
+        self.eta * gw * self.r / self.sigma()
     }
     /// Poiseuille profile at height y (continuous coordinate).
     pub fn vx(&self, y: f64) -> f64 {
@@ -1078,6 +1103,54 @@ pub const SCHEMA: &[ParamSpec] = &[
         engine: true,
     },
     ParamSpec {
+        name: "flow",
+        group: Group::Physics,
+        kind: Kind::Choice(FlowModel::NAMES),
+        default: Default::Str("imposed"),
+        range: ANY,
+        doc: "fluid velocity: the paper's imposed Poiseuille flow, or Stokes flow solved from the droplets' forces",
+        engine: true,
+    },
+    ParamSpec {
+        name: "eta",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(680.0),
+        range: Range {
+            lo: excl(0.0),
+            hi: incl(1e12),
+            note: "",
+        },
+        doc: "fluid viscosity of flow = \"stokes\" (default: Ca = 0.1 Pe d at L = 128, docs/model.md)",
+        engine: true,
+    },
+    ParamSpec {
+        name: "friction",
+        group: Group::Physics,
+        kind: Kind::Float,
+        default: Default::Float(0.0),
+        range: Range {
+            lo: incl(0.0),
+            hi: incl(1e12),
+            note: "",
+        },
+        doc: "Brinkman (Hele-Shaw) friction of flow = \"stokes\"",
+        engine: true,
+    },
+    ParamSpec {
+        name: "flow_every",
+        group: Group::Numerics,
+        kind: Kind::Int,
+        default: Default::Int(1),
+        range: Range {
+            lo: incl(1.0),
+            hi: incl(1e6),
+            note: "(steps)",
+        },
+        doc: "solve the Stokes flow every this many steps",
+        engine: true,
+    },
+    ParamSpec {
         name: "target_error",
         group: Group::Numerics,
         kind: Kind::Float,
@@ -1243,7 +1316,7 @@ pub fn find_spec(name: &str) -> Option<&'static ParamSpec> {
 }
 
 /// Number of [`Params`] fields.
-pub const N_ENGINE_FIELDS: usize = 17;
+pub const N_ENGINE_FIELDS: usize = 21;
 
 impl Params {
     /// Every field by its config key, in schema order. Destructures `self` without `..`, so a
@@ -1268,6 +1341,10 @@ impl Params {
             laplacian,
             advection,
             integrator,
+            flow,
+            eta,
+            friction,
+            flow_every,
         } = self;
         let int = |v: usize| Value::Int(v as i64);
         let s = |v: &str| Value::Str(v.to_string());
@@ -1289,6 +1366,10 @@ impl Params {
             ("laplacian", s(laplacian.name())),
             ("advection", s(advection.name())),
             ("integrator", s(integrator.name())),
+            ("flow", s(flow.name())),
+            ("eta", Value::Float(*eta)),
+            ("friction", Value::Float(*friction)),
+            ("flow_every", int(*flow_every)),
         ]
     }
 
@@ -1352,6 +1433,10 @@ impl Params {
             laplacian: Stencil::parse(&text("laplacian")?)?,
             advection: Advection::parse(&text("advection")?)?,
             integrator: Integrator::parse(&text("integrator")?)?,
+            flow: FlowModel::parse(&text("flow")?)?,
+            eta: float("eta")?,
+            friction: float("friction")?,
+            flow_every: uint("flow_every")?,
         })
     }
 }

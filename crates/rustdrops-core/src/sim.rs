@@ -377,7 +377,18 @@ impl Simulation {
             b.frozen = init.frozen.contains(&i);
             boxes.push(b);
         }
-        let flow: Box<dyn FlowProvider> = Box::new(Imposed::new(&params));
+        let flow: Box<dyn FlowProvider> = match params.flow {
+            crate::params::FlowModel::Imposed => Box::new(Imposed::new(&params)),
+            crate::params::FlowModel::Stokes => {
+                if params.advection == crate::params::Advection::Central4 {
+                    return Err(Error::config(
+                        "advection",
+                        "\"central4\" needs flow = \"imposed\" (the Stokes flow gives face velocities; use \"central2\")",
+                    ));
+                }
+                Box::new(crate::flow::Stokes::new(&params)?)
+            }
+        };
         let coeffs = Coeffs::new(&params);
         Ok(Simulation {
             flow,

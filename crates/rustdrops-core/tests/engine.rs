@@ -207,3 +207,61 @@ fn face_form_of_the_imposed_flow_gives_the_imposed_trajectory() {
     // the same fluxes in another operation order: equal to round-off, not bit for bit
     assert!(worst < 1e-9, "{worst}");
 }
+
+fn stokes(mut p: Params, eta: f64) -> Params {
+    p.flow = rustdrops_core::FlowModel::Stokes;
+    p.eta = eta;
+    p
+}
+
+#[test]
+fn stokes_flow_keeps_every_mass_and_the_same_bytes_on_two_threads() {
+    let mut p = Params::table_s1(64);
+    p.pe = 20.0;
+    let p = stokes(p, 50.0);
+    let mut a = Simulation::new(p.clone(), &dense(5), 1).unwrap();
+    let mut b = Simulation::new(p, &dense(5), 2).unwrap();
+    a.relax(50.0).unwrap();
+    let m0 = masses(&a);
+    a.advance(500.0).unwrap();
+    b.relax(50.0).unwrap();
+    b.advance(500.0).unwrap();
+    for (x, y) in m0.iter().zip(masses(&a)) {
+        assert!(((y - x) / x).abs() < 1e-12, "{x} -> {y}");
+    }
+    assert!(a.to_bytes() == b.to_bytes(), "1 and 2 threads differ");
+    // the droplets' forces do stir the fluid: u_y is not zero
+    let v = a.flow().max_speed(true);
+    assert!(v > 0.0);
+}
+
+/// eta -> infinity at fixed Pe: the Stokes engine's trajectories converge to the imposed-flow
+/// engine's (the paper's model is the limit), the difference falling like 1/eta.
+#[test]
+fn stokes_converges_to_the_imposed_flow_as_eta_grows() {
+    let mut p = Params::table_s1(64);
+    p.pe = 20.0;
+    let mut base = Simulation::new(p.clone(), &dense(6), 1).unwrap();
+    base.relax(200.0).unwrap();
+    let state = base.to_bytes();
+    base.advance(300.0).unwrap();
+    let xs = base.observe();
+    let mut errs = Vec::new();
+    for eta in [1e2, 1e3, 1e4] {
+        let mut s = Simulation::new(stokes(p.clone(), eta), &dense(6), 1).unwrap();
+        s.load_fields(&state).unwrap();
+        s.advance(300.0).unwrap();
+        let e = s
+            .observe()
+            .iter()
+            .zip(&xs)
+            .map(|(a, b)| (a.x - b.x).abs().max((a.y - b.y).abs()))
+            .fold(0.0, f64::max);
+        errs.push(e);
+    }
+    eprintln!("max |dx| against imposed at eta = 1e2, 1e3, 1e4: {errs:?}");
+    for k in 0..2 {
+        let ratio = errs[k] / errs[k + 1];
+        assert!((6.0..16.0).contains(&ratio), "{errs:?}");
+    }
+}

@@ -262,6 +262,11 @@ fn derived<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>> {
     out.set_item("dt_bound_integrator", p.integrator_bound())?;
     let (w, h) = p.box_dims();
     out.set_item("box", (w, h))?;
+    out.set_item("Ca", p.capillary())?;
+    out.set_item(
+        "G",
+        core::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax()),
+    )?;
     Ok(out)
 }
 
@@ -570,6 +575,56 @@ impl Engine {
             .row_mass()
             .into_pyarray(py)
             .reshape([self.sim.n(), g.l])?)
+    }
+
+    /// The fluid velocity now: u_x (L x Lx, at (x = i, y = j + 1/2)) and u_y ((L + 1) x Lx, at
+    /// (x = i + 1/2, y = j)); for the imposed flow, its profile on the faces.
+    fn velocity<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (l, lx) = (self.sim.geom.l, self.sim.geom.lx);
+        let (ux, uy) = match self.sim.flow().view(true) {
+            core::flow::FlowView::Rows(v) => (
+                (0..l * lx).map(|k| v[k / lx]).collect::<Vec<f64>>(),
+                vec![0.0; (l + 1) * lx],
+            ),
+            core::flow::FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
+        };
+        let a = ux.into_pyarray(py).reshape([l, lx])?;
+        let b = uy.into_pyarray(py).reshape([l + 1, lx])?;
+        Ok((a, b))
+    }
+
+    /// The streamfunction at the cell corners ((L + 1) x Lx, at (x = i, y = j)), psi = 0 on
+    /// the lower wall; for the imposed flow, the running sum of its profile.
+    fn stream_function<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (l, lx) = (self.sim.geom.l, self.sim.geom.lx);
+        let psi = match (
+            self.sim.flow().stream_function(),
+            self.sim.flow().view(true),
+        ) {
+            (Some(p), _) => p.to_vec(),
+            (None, core::flow::FlowView::Rows(v)) => {
+                let mut out = vec![0.0; (l + 1) * lx];
+                for j in 0..l {
+                    for i in 0..lx {
+                        out[(j + 1) * lx + i] = out[j * lx + i] + v[j];
+                    }
+                }
+                out
+            }
+            (None, core::flow::FlowView::Faces { ux, .. }) => {
+                let mut out = vec![0.0; (l + 1) * lx];
+                for j in 0..l {
+                    for i in 0..lx {
+                        out[(j + 1) * lx + i] = out[j * lx + i] + ux[j * lx + i];
+                    }
+                }
+                out
+            }
+        };
+        Ok(psi.into_pyarray(py).reshape([l + 1, lx])?)
     }
 
     fn frozen(&self) -> Vec<bool> {

@@ -21,6 +21,7 @@ pub mod imex;
 use std::sync::Arc;
 
 use crate::fields::HRows;
+pub(crate) use crate::fields::Window;
 use crate::flow::{face_window, FlowView};
 use crate::params::{Advection, Dynamics, Integrator, Params, Stencil};
 use crate::spectral::Spectral;
@@ -80,37 +81,6 @@ impl Coeffs {
             integrator: p.integrator,
             spectral,
         }
-    }
-}
-
-/// Where a box's window starts in the global x, and how many of its columns come before the
-/// periodic seam ([0, n1) then [n1, w)).
-#[derive(Clone, Copy)]
-pub(crate) struct Window {
-    pub x0: usize,
-    pub n1: usize,
-}
-
-impl Window {
-    #[inline(always)]
-    pub fn of(b: &Subdomain, geo: &Geom) -> Self {
-        let x0 = b.gx0(geo);
-        Window {
-            x0,
-            n1: geo.w.min(geo.lx - x0),
-        }
-    }
-
-    /// The one or two column ranges [c0, c1) of a box row of width `w` and the global row
-    /// `grow` (of h) read from its column c0 on.
-    #[inline(always)]
-    pub fn segments<'a>(
-        self,
-        grow: &'a [f64],
-        w: usize,
-    ) -> impl Iterator<Item = (usize, usize, &'a [f64])> {
-        std::iter::once((0, self.n1, &grow[self.x0..]))
-            .chain((self.n1 < w).then_some((self.n1, w, grow)))
     }
 }
 

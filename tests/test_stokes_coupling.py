@@ -1,0 +1,81 @@
+"""flow = "stokes": the engine coupled to the Stokes solver (crates/rustdrops-core/src/flow.rs,
+`Stokes`). The Rust tests (crates/rustdrops-core/tests/engine.rs) check exact masses, the same
+bytes on 1 and 2 threads and the 1/eta convergence to the imposed flow; these check the Python
+surface and the flow against an independent solve of the same forces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rustdrops
+import rustdrops.flow
+from rustdrops.errors import ConfigError
+
+
+def _sim(**kw: object) -> rustdrops.Simulation:
+    base: dict[str, object] = dict(L=48, packing_fraction=0.4, t_relax=20, Pe=10.0,
+                                   flow="stokes", eta=50.0)
+    base.update(kw)
+    s = rustdrops.Simulation(rustdrops.Config(**base))  # type: ignore[arg-type]
+    s.relax()
+    return s
+
+
+def test_flow_keys_are_validated_in_one_line() -> None:
+    for key, bad in (("flow", "lbm"), ("eta", -1.0), ("friction", -0.5), ("flow_every", 0)):
+        with pytest.raises(ConfigError) as e:
+            rustdrops.Config(**{key: bad})
+        assert e.value.key == key and "\n" not in str(e.value)
+    with pytest.raises(ConfigError, match="central4"):
+        rustdrops.Simulation(rustdrops.Config(flow="stokes", advection="central4", dt=0.25))
+
+
+def test_stokes_velocity_is_divergence_free_and_driven_at_the_set_centreline_speed() -> None:
+    s = _sim()
+    s.advance(5)
+    ux, uy = s.velocity()
+    L, Lx = ux.shape
+    assert uy.shape == (L + 1, Lx)
+    div = np.roll(ux, -1, axis=1) - ux + uy[1:] - uy[:-1]
+    assert np.abs(div).max() < 1e-12
+    assert np.all(uy[0] == 0) and np.all(uy[-1] == 0)
+    psi = s.stream_function()
+    assert np.allclose(np.diff(psi, axis=0), ux, atol=1e-13)
+    # with the droplets' forces the mean profile differs from, but stays near, the empty channel
+    d = s.derived()
+    y = np.arange(L) + 0.5
+    empty = 4 * d["vmax"] * y * (L - y) / L**2
+    prof = ux.mean(axis=1)
+    assert np.abs(prof - empty).max() > 1e-6 * d["vmax"]
+    assert np.abs(prof - empty).max() < 0.5 * d["vmax"]
+    assert d["Ca"] == pytest.approx(50.0 * 4 * d["vmax"] / L * 8.0 / d["sigma"])
+
+
+def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
+    """The engine's flow after a step is the solver's answer for f = -sum phi grad mu computed
+    here in NumPy from the same state (mean removed), averaged to the faces."""
+    s = _sim(Pe=4.0)
+    cfg = s.config
+    phi = s.fields()                       # (N, L, Lx), the state the next solve sees
+    h = (phi**2).sum(axis=0)
+    fx = np.zeros_like(h)
+    fy = np.zeros_like(h)
+    for p in phi:
+        # mu of each droplet on the global grid (periodic x, mirrored walls)
+        pad = np.pad(p, ((1, 1), (0, 0)), mode="edge")
+        lap = pad[:-2] + pad[2:] + np.roll(p, 1, 1) + np.roll(p, -1, 1) - 4 * p
+        mu = (cfg.alpha * p * (p * p - 3 * p + 2) - cfg.kappa * lap
+              + 2 * cfg.eps * p * (h - p * p))
+        mpad = np.pad(mu, ((1, 1), (0, 0)), mode="edge")
+        fx -= p * 0.5 * (np.roll(mu, -1, 1) - np.roll(mu, 1, 1))
+        fy -= p * 0.5 * (mpad[2:] - mpad[:-2])
+    fx -= fx.mean()
+    fy -= fy.mean()
+    s.step(1)
+    ux, uy = s.velocity()
+    G = s.derived()["G"]
+    rx, ry, _ = rustdrops.flow.solve(*rustdrops.flow.sites_to_faces(fx, fy), eta=cfg.eta, G=G)
+    scale = np.abs(rx).max()
+    # the subdomain fields differ from the global ones only where a box edge cuts vapour
+    assert np.abs(ux - rx).max() < 1e-3 * scale
+    assert np.abs(uy - ry).max() < 1e-3 * scale
