@@ -237,6 +237,11 @@ pub fn faces_from_stream(psi: &[f64], l: usize, lx: usize) -> (Vec<f64>, Vec<f64
 /// solved by [`crate::stokes::StokesSolver`]. G gives the empty channel the centreline speed
 /// Pe V while the drive is on, and is zero during relaxation (the droplets' own forces still
 /// drive flow then). Solved every `flow_every` steps.
+///
+/// Frozen droplets are obstacles: a Brinkman penalty chi = `OBSTACLE_PENALTY` eta
+/// max(phi - 0.1 phi0, 0) / phi0 on their bodies (weighted by the body, not by phi, which is
+/// 0.01-0.04 in the vapour everywhere), so that rough walls of frozen droplets hold the fluid;
+/// their own -phi grad mu is left out (their fields are held, the obstacle takes the force).
 pub struct Stokes {
     solver: crate::stokes::StokesSolver,
     out: crate::stokes::Flow,
@@ -253,9 +258,33 @@ pub struct Stokes {
     mu: Vec<f64>,
 }
 
+/// chi / eta inside a frozen droplet's body (per unit of (phi - 0.1 phi0) / phi0): the Brinkman
+/// length sqrt(eta / chi) is then about 0.1 site.
+pub const OBSTACLE_PENALTY: f64 = 100.0;
+
 impl Stokes {
-    pub fn new(p: &Params) -> Result<Self> {
-        let solver = crate::stokes::StokesSolver::new(p.l, p.lx, p.eta, p.friction, None)?;
+    /// The obstacle field chi at the sites (L x Lx) of the frozen boxes, or None without any.
+    pub fn obstacle_of(frozen: &[&Subdomain], geo: &Geom, p: &Params) -> Option<Vec<f64>> {
+        if frozen.is_empty() {
+            return None;
+        }
+        let (lx, body) = (geo.lx, crate::subdomain::PHI_BODY);
+        let mut chi = vec![0.0; geo.l * lx];
+        for b in frozen {
+            let x0 = b.gx0(geo);
+            for r in 0..geo.h {
+                for c in 0..geo.w {
+                    let w = (b.get(geo, r, c) - body).max(0.0) / crate::params::PHI0;
+                    chi[(b.oy as usize + r) * lx + (x0 + c) % lx] += OBSTACLE_PENALTY * p.eta * w;
+                }
+            }
+        }
+        Some(chi)
+    }
+
+    /// `obstacle`: chi at the sites (L x Lx), e.g. from [`Stokes::obstacle_of`].
+    pub fn new(p: &Params, obstacle: Option<&[f64]>) -> Result<Self> {
+        let solver = crate::stokes::StokesSolver::new(p.l, p.lx, p.eta, p.friction, obstacle)?;
         let out = solver.new_flow();
         let n = p.l * p.lx;
         Ok(Stokes {
@@ -364,7 +393,7 @@ impl FlowProvider for Stokes {
         }
         self.fx.fill(0.0);
         self.fy.fill(0.0);
-        for b in boxes {
+        for b in boxes.iter().filter(|b| !b.frozen) {
             self.add_forces(b, geo, h);
         }
         let n = self.fx.len() as f64;

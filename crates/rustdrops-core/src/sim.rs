@@ -386,7 +386,16 @@ impl Simulation {
                         "\"central4\" needs flow = \"imposed\" (the Stokes flow gives face velocities; use \"central2\")",
                     ));
                 }
-                Box::new(crate::flow::Stokes::new(&params)?)
+                let geo = Geom {
+                    l: params.l,
+                    lx: params.lx,
+                    w,
+                    h,
+                    bc: params.subdomain_bc,
+                };
+                let frozen: Vec<&Subdomain> = boxes.iter().filter(|b| b.frozen).collect();
+                let chi = crate::flow::Stokes::obstacle_of(&frozen, &geo, &params);
+                Box::new(crate::flow::Stokes::new(&params, chi.as_deref())?)
             }
         };
         let coeffs = Coeffs::new(&params);

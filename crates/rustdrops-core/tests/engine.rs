@@ -265,3 +265,63 @@ fn stokes_converges_to_the_imposed_flow_as_eta_grows() {
         assert!((6.0..16.0).contains(&ratio), "{errs:?}");
     }
 }
+
+/// Frozen droplets are obstacles under the Stokes flow: the fluid inside their bodies is at
+/// rest (<= 1e-3 of the centreline speed), the flow goes around them, and the mobile droplets'
+/// masses stay exact.
+#[test]
+fn frozen_droplets_are_obstacles_of_the_stokes_flow() {
+    let mut p = Params::table_s1(48);
+    p.lx = 96;
+    p.pe = 20.0;
+    let p = stokes(p, 50.0);
+    let init = InitSpec {
+        centers: vec![(48.0, 24.0), (12.0, 12.0), (20.0, 36.0), (80.0, 30.0)],
+        packing_fraction: 0.0,
+        seed: 0,
+        frozen: vec![0],
+    };
+    let mut sim = Simulation::new(p.clone(), &init, 1).unwrap();
+    sim.relax(20.0).unwrap();
+    let m0 = masses(&sim);
+    sim.advance(200.0).unwrap();
+    for (i, (a, b)) in m0.iter().zip(masses(&sim)).enumerate() {
+        assert!(((b - a) / a).abs() < 1e-12, "droplet {i}: {a} -> {b}");
+    }
+    let uc = p.vmax();
+    let (ux, uy) = match sim.flow().view(true) {
+        rustdrops_core::flow::FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
+        _ => panic!("stokes gives faces"),
+    };
+    let lx = p.lx;
+    // faces well inside the frozen disc (radius 8 about (48, 24)): within radius 5
+    let mut inside: f64 = 0.0;
+    for j in 0..p.l {
+        for i in 0..lx {
+            let (x, y) = (i as f64, j as f64 + 0.5);
+            if (x - 48.0).hypot(y - 24.0) < 5.0 {
+                inside = inside.max(ux[j * lx + i].abs());
+            }
+            let (x, y) = (i as f64 + 0.5, j as f64);
+            if (x - 48.0).hypot(y - 24.0) < 5.0 {
+                inside = inside.max(uy[j * lx + i].abs());
+            }
+        }
+    }
+    assert!(
+        inside <= 1e-3 * uc,
+        "speed inside {inside} vs centreline {uc}"
+    );
+    // the flux through the column of the obstacle passes beside it
+    let col: Vec<f64> = (0..p.l).map(|j| ux[j * lx + 48]).collect();
+    let q: f64 = col.iter().sum();
+    assert!(q > 0.2 * (2.0 / 3.0) * uc * p.l as f64, "flux {q}");
+    let through: f64 = (0..p.l)
+        .filter(|&j| (j as f64 + 0.5 - 24.0).abs() < 5.0)
+        .map(|j| col[j])
+        .sum();
+    assert!(
+        through.abs() < 1e-3 * q,
+        "{through} of {q} through the obstacle"
+    );
+}
