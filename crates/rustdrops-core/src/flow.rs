@@ -15,6 +15,9 @@
 //! advection keeps each droplet's mass to round-off. A provider that solves its flow from the
 //! droplets (the next coupling) asks for a global phase of the step ([`FlowProvider::needs_solve`]).
 
+// equal-length slices indexed by one counter: the form LLVM vectorises without bounds checks
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{Error, Result};
 use crate::fields::HRows;
 use crate::params::Params;
@@ -47,8 +50,16 @@ pub trait FlowProvider: Send + Sync {
     fn needs_solve(&self) -> bool {
         false
     }
-    /// The global solve (a serial phase of the step, after h is gathered).
-    fn solve(&mut self, _boxes: &[&Subdomain], _geo: &Geom, _h: &HRows, _on: bool) -> Result<()> {
+    /// The global solve (a serial phase of the step, after h is gathered). The boxes are
+    /// writable for scratch use only: a box's ghosts and `mu` may be overwritten (the step
+    /// refills both), its field and position must not change.
+    fn solve(
+        &mut self,
+        _boxes: &mut [&mut Subdomain],
+        _geo: &Geom,
+        _h: &HRows,
+        _on: bool,
+    ) -> Result<()> {
         Ok(())
     }
 }
@@ -178,9 +189,7 @@ pub fn face_window(win: &mut Vec<f64>, b: &Subdomain, geo: &Geom, ux: &[f64], uy
     for r in 0..h {
         let src = &ux[(oy + r) * lx..][..lx];
         let dst = &mut wx[r * (w + 1)..][..w + 1];
-        for (c, d) in dst.iter_mut().enumerate() {
-            *d = src[(x0 + c) % lx];
-        }
+        copy_wrapped(dst, src, x0);
         match xe {
             Edge::Wrap => {
                 let m = 0.5 * (dst[0] + dst[w]);
@@ -197,9 +206,7 @@ pub fn face_window(win: &mut Vec<f64>, b: &Subdomain, geo: &Geom, ux: &[f64], uy
     for k in 0..=h {
         let src = &uy[(oy + k) * lx..][..lx];
         let dst = &mut wy[k * w..][..w];
-        for (c, d) in dst.iter_mut().enumerate() {
-            *d = src[(x0 + c) % lx];
-        }
+        copy_wrapped(dst, src, x0);
     }
     let (bottom, top) = geo.y_edges(b.oy);
     if bottom == Edge::Mirror {
@@ -207,6 +214,19 @@ pub fn face_window(win: &mut Vec<f64>, b: &Subdomain, geo: &Geom, ux: &[f64], uy
     }
     if top == Edge::Mirror {
         wy[h * w..].fill(0.0);
+    }
+}
+
+/// dst[c] = src[(x0 + c) mod src.len()] (no division per element: two contiguous copies, more
+/// if dst is longer than src).
+fn copy_wrapped(dst: &mut [f64], src: &[f64], x0: usize) {
+    let mut done = 0;
+    let mut from = x0;
+    while done < dst.len() {
+        let n = (dst.len() - done).min(src.len() - from);
+        dst[done..done + n].copy_from_slice(&src[from..from + n]);
+        done += n;
+        from = 0;
     }
 }
 
@@ -254,8 +274,6 @@ pub struct Stokes {
     fy: Vec<f64>,
     fxf: Vec<f64>,
     fyf: Vec<f64>,
-    pad: Vec<f64>,
-    mu: Vec<f64>,
 }
 
 /// chi / eta inside a frozen droplet's body (per unit of (phi - 0.1 phi0) / phi0): the Brinkman
@@ -299,8 +317,6 @@ impl Stokes {
             fy: vec![0.0; n],
             fxf: vec![0.0; n],
             fyf: vec![0.0; n + p.lx],
-            pad: Vec::new(),
-            mu: Vec::new(),
         })
     }
 
@@ -320,22 +336,21 @@ impl Stokes {
     }
 
     /// Add -phi grad mu of box `b` into the site forces.
-    fn add_forces(&mut self, b: &Subdomain, geo: &Geom, h: &HRows) {
+    #[inline(always)]
+    fn add_forces(&mut self, b: &mut Subdomain, geo: &Geom, h: &HRows) {
         use crate::stencil::Rows;
         use crate::subdomain::{fill_ghosts, PAD};
         let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
-        self.pad.clear();
-        self.pad.extend_from_slice(&b.phi);
-        self.mu.resize(self.pad.len(), 0.0);
+        // in the box's own buffers: the step refills the ghosts of phi and overwrites mu
         let (xe, ye) = (geo.x_edge(), geo.y_edges(b.oy));
-        fill_ghosts(&mut self.pad, geo, xe, ye);
+        fill_ghosts(&mut b.phi, geo, xe, ye);
         let win = crate::fields::Window::of(b, geo);
         let t = &self.terms;
         for r in 0..hh {
             let o = (r + PAD) * s + PAD;
-            let out = &mut self.mu[o..][..w];
+            let out = &mut b.mu[o..][..w];
             for (c0, c1, hs) in win.segments(h.row(b.oy as usize + r), w) {
-                let v = Rows::seg(&self.pad, s, r, c0, c1 - c0);
+                let v = Rows::seg(&b.phi, s, r, c0, c1 - c0);
                 if self.nine {
                     crate::terms::mu_row::<true, true>(&mut out[c0..c1], &v, hs, t);
                 } else {
@@ -343,18 +358,49 @@ impl Stokes {
                 }
             }
         }
-        fill_ghosts(&mut self.mu, geo, xe, ye);
+        fill_ghosts(&mut b.mu, geo, xe, ye);
         for r in 0..hh {
             let gy = b.oy as usize + r;
             let o = (r + PAD) * s + PAD;
-            for c in 0..w {
-                let i = o + c;
-                let p = self.pad[i];
-                let gx = (win.x0 + c) % lx;
-                let k = gy * lx + gx;
-                self.fx[k] -= p * 0.5 * (self.mu[i + 1] - self.mu[i - 1]);
-                self.fy[k] -= p * 0.5 * (self.mu[i + s] - self.mu[i - s]);
+            // the box row's columns [c0, c1) land on global columns from x
+            for (c0, c1, x) in [(0, win.n1, win.x0), (win.n1, w, 0)] {
+                let n = c1 - c0;
+                let q = Rows::seg(&b.mu, s, r, c0, n);
+                let pc = &b.phi[o + c0..][..n];
+                let fx = &mut self.fx[gy * lx + x..][..n];
+                let fy = &mut self.fy[gy * lx + x..][..n];
+                for k in 0..n {
+                    fx[k] -= pc[k] * 0.5 * (q.r[k] - q.l[k]);
+                    fy[k] -= pc[k] * 0.5 * (q.d[k] - q.u[k]);
+                }
             }
+        }
+    }
+
+    /// The site forces of every mobile box (on the AVX2 build of the same code where the CPU
+    /// has it: no FMA, the same bits).
+    fn gather_forces(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu::use_avx2() {
+            // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
+            unsafe { self.gather_forces_avx2(boxes, geo, h) };
+            return;
+        }
+        self.gather_forces_any(boxes, geo, h);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gather_forces_avx2(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
+        self.gather_forces_any(boxes, geo, h);
+    }
+
+    #[inline(always)]
+    fn gather_forces_any(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
+        self.fx.fill(0.0);
+        self.fy.fill(0.0);
+        for b in boxes.iter_mut().filter(|b| !b.frozen) {
+            self.add_forces(b, geo, h);
         }
     }
 }
@@ -386,16 +432,18 @@ impl FlowProvider for Stokes {
     fn stream_function(&self) -> Option<&[f64]> {
         Some(&self.out.psi)
     }
-    fn solve(&mut self, boxes: &[&Subdomain], geo: &Geom, h: &HRows, on: bool) -> Result<()> {
+    fn solve(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+        on: bool,
+    ) -> Result<()> {
         self.calls += 1;
         if (self.calls - 1) % self.every != 0 {
             return Ok(());
         }
-        self.fx.fill(0.0);
-        self.fy.fill(0.0);
-        for b in boxes.iter().filter(|b| !b.frozen) {
-            self.add_forces(b, geo, h);
-        }
+        self.gather_forces(boxes, geo, h);
         let n = self.fx.len() as f64;
         let (mx, my) = (
             self.fx.iter().sum::<f64>() / n,
@@ -419,6 +467,19 @@ impl FlowProvider for Stokes {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wrapped_copy_matches_the_modulo() {
+        let src: Vec<f64> = (0..7).map(f64::from).collect();
+        for x0 in 0..7 {
+            for n in [1, 3, 7, 8, 15] {
+                let mut dst = vec![0.0; n];
+                copy_wrapped(&mut dst, &src, x0);
+                let want: Vec<f64> = (0..n).map(|c| src[(x0 + c) % 7]).collect();
+                assert_eq!(dst, want, "x0 = {x0}, n = {n}");
+            }
+        }
+    }
 
     #[test]
     fn streamfunction_faces_are_divergence_free() {

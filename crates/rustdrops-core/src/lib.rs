@@ -12,6 +12,7 @@
 //! simulation: the step as phases on a team of workers, sampling, checkpoints).
 
 pub mod checkpoint;
+pub mod cpu;
 pub mod error;
 pub mod fields;
 pub mod flow;

@@ -541,8 +541,8 @@ impl Simulation {
                     Phase::FlowSolve => {
                         let bands = [self.h.as_slice()];
                         let h = HRows::new(&bands, geo.l, geo.lx);
-                        let refs: Vec<&Subdomain> = self.boxes.iter().collect();
-                        self.flow.solve(&refs, &geo, &h, on)?;
+                        let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
+                        self.flow.solve(&mut refs, &geo, &h, on)?;
                     }
                     Phase::Boxes => {
                         let bands = [self.h.as_slice()];
@@ -628,9 +628,9 @@ impl Simulation {
                 let hg = read_h();
                 let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
                 let h = HRows::new(&hs, H_BAND_ROWS, lx);
-                let guards: Vec<_> = cells.iter().map(|c| c.0.read().unwrap()).collect();
-                let refs: Vec<&Subdomain> = guards.iter().map(|g| &**g).collect();
-                if let Err(e) = flow.write().unwrap().solve(&refs, &geo, &h, on) {
+                let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
+                let mut refs: Vec<&mut Subdomain> = guards.iter_mut().map(|g| &mut **g).collect();
+                if let Err(e) = flow.write().unwrap().solve(&mut refs, &geo, &h, on) {
                     fail(s, e);
                 }
             }

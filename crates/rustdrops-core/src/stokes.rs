@@ -164,9 +164,11 @@ pub fn sites_to_faces(
     check_len("fx", fx_face.len(), l * lx)?;
     check_len("fy", fy_face.len(), (l + 1) * lx)?;
     for j in 0..l {
-        for i in 0..lx {
-            let im = (i + lx - 1) % lx;
-            fx_face[j * lx + i] = 0.5 * (fx_sites[j * lx + im] + fx_sites[j * lx + i]);
+        let (src, dst) = (&fx_sites[j * lx..][..lx], &mut fx_face[j * lx..][..lx]);
+        // face i lies between sites i - 1 and i (periodic): no division per element
+        dst[0] = 0.5 * (src[lx - 1] + src[0]);
+        for i in 1..lx {
+            dst[i] = 0.5 * (src[i - 1] + src[i]);
         }
     }
     fy_face[..lx].fill(0.0);

@@ -102,20 +102,7 @@ pub fn advance(b: &mut Subdomain, geo: &Geom, k: &Coeffs, flow: &FlowView, h: &H
     advance_any(b, geo, k, flow, h);
 }
 
-/// Whether the kernels take their AVX2 path (the CPU has AVX2). Read once.
-pub fn use_avx2() -> bool {
-    static USE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *USE.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::is_x86_feature_detected!("avx2")
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
-    })
-}
+pub use crate::cpu::use_avx2;
 
 /// `advance` (skipped for frozen boxes), then the recentring moments of the new field
 /// ([`Subdomain::recentre_moments`]), computed while the box is still in cache.
