@@ -79,3 +79,23 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
     # the subdomain fields differ from the global ones only where a box edge cuts vapour
     assert np.abs(ux - rx).max() < 1e-3 * scale
     assert np.abs(uy - ry).max() < 1e-3 * scale
+
+
+def test_stokes_run_resumes_to_the_same_bytes(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import pyarrow.parquet as pq
+
+    cfg = rustdrops.Config(L=48, packing_fraction=0.4, t_relax=20, t_sim=40, sample_every=4,
+                           Pe=10.0, flow="stokes", eta=50.0, checkpoint_every=8, flush_every=2)
+    rustdrops.run(cfg, tmp_path / "whole")
+
+    def stop(done: int, total: int) -> None:
+        if done == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        rustdrops.run(cfg, tmp_path / "part", on_sample=stop)
+    rustdrops.run(cfg, tmp_path / "part", resume=True)
+    for k in ("trajectory", "profiles"):
+        a = pq.read_table(tmp_path / "whole" / f"{k}.parquet")
+        b = pq.read_table(tmp_path / "part" / f"{k}.parquet")
+        assert a.equals(b), k
