@@ -52,8 +52,8 @@ def test_stokes_velocity_is_divergence_free_and_driven_at_the_set_centreline_spe
 
 
 def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
-    """The engine's flow after a step is the solver's answer for f = -sum phi grad mu computed
-    here in NumPy from the same state (mean removed), averaged to the faces."""
+    """The engine's flow of the state now is the solver's answer for f = -sum phi grad mu
+    computed here in NumPy from the same state (mean removed), averaged to the faces."""
     s = _sim(Pe=4.0)
     cfg = s.config
     phi = s.fields()                       # (N, L, Lx), the state the next solve sees
@@ -71,14 +71,13 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
         fy -= p * 0.5 * (mpad[2:] - mpad[:-2])
     fx -= fx.mean()
     fy -= fy.mean()
-    s.step(1)
     ux, uy = s.velocity()
     G = s.derived()["G"]
     rx, ry, _ = rustdrops.flow.solve(*rustdrops.flow.sites_to_faces(fx, fy), eta=cfg.eta, G=G)
     scale = np.abs(rx).max()
     # the subdomain fields differ from the global ones only where a box edge cuts vapour
-    assert np.abs(ux - rx).max() < 1e-3 * scale
-    assert np.abs(uy - ry).max() < 1e-3 * scale
+    assert np.abs(ux - rx).max() < 1e-5 * scale   # measured 8e-7
+    assert np.abs(uy - ry).max() < 1e-5 * scale
 
 
 def test_stokes_run_resumes_to_the_same_bytes(tmp_path) -> None:  # type: ignore[no-untyped-def]
@@ -99,3 +98,24 @@ def test_stokes_run_resumes_to_the_same_bytes(tmp_path) -> None:  # type: ignore
         a = pq.read_table(tmp_path / "whole" / f"{k}.parquet")
         b = pq.read_table(tmp_path / "part" / f"{k}.parquet")
         assert a.equals(b), k
+
+
+def test_analyze_reports_the_flow_rate_and_wall_stress(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import pyarrow.parquet as pq
+    from rustdrops.observables import analyze
+
+    base = dict(L=48, packing_fraction=0.5, t_relax=50, t_sim=200, sample_every=10, Pe=20.0)
+    # the imposed flow is the empty channel: Q/Q0 = 1 and the wall stress is G L / 2 exactly
+    rustdrops.run(rustdrops.Config(**base), tmp_path / "imp")  # type: ignore[arg-type]
+    r = analyze(tmp_path / "imp")
+    assert r["Q_rel"] == pytest.approx(1.0, abs=1e-12)
+    assert r["wall_stress"] == pytest.approx(r["wall_stress_empty"], rel=1e-9)
+    # the Stokes flow with droplets: a flow rate below the empty channel's, finite stress
+    rustdrops.run(rustdrops.Config(**base, flow="stokes", eta=50.0),  # type: ignore[arg-type]
+                  tmp_path / "sto")
+    r = analyze(tmp_path / "sto")
+    assert 0.2 < r["Q_rel"] < 1.05 and np.isfinite(r["wall_stress"])
+    prof = pq.read_table(tmp_path / "sto" / "momentum_profile.parquet").to_pydict()
+    assert "u_fluid" in prof and len(prof["u_fluid"]) == 48
+    meta = pq.read_metadata(tmp_path / "sto" / "trajectory.parquet").metadata
+    assert float(meta[b"rustdrops.Ca"]) > 0

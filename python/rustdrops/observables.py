@@ -413,6 +413,15 @@ def momentum_profile(run_dir: str | Path, cfg: Config, t_eq: float
     """(y, P(y), density(y)) averaged over t >= t_eq, P(y) = 1/(L V) int dx sum_i phi_i v_ix
     with L the box length in x (= the paper's L for its square boxes); None without
     profiles.parquet."""
+    g = _steady_profiles(run_dir, t_eq)
+    if g is None:
+        return None
+    y = g["y"].to_numpy()
+    P = g["momentum"].to_numpy() / (cfg.Lx_ * cfg.V)
+    return y, P, g["density"].to_numpy()
+
+
+def _steady_profiles(run_dir: str | Path, t_eq: float) -> pl.DataFrame | None:
     f = Path(run_dir) / "profiles.parquet"
     if not f.is_file():
         return None
@@ -421,10 +430,49 @@ def momentum_profile(run_dir: str | Path, cfg: Config, t_eq: float
         return None
     tmax = float(df["t"].max())
     df = df.filter(pl.col("t") >= min(t_eq, tmax))
-    g = df.group_by("y").agg(pl.col("momentum").mean(), pl.col("density").mean()).sort("y")
-    y = g["y"].to_numpy()
-    P = g["momentum"].to_numpy() / (cfg.Lx_ * cfg.V)
-    return y, P, g["density"].to_numpy()
+    cols = [pl.col(c).mean() for c in ("momentum", "density", "u_fluid") if c in df.columns]
+    return df.group_by("y").agg(cols).sort("y")
+
+
+def fluid_profile(run_dir: str | Path, t_eq: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """(y, u_x(y)): the fluid's mean velocity on the site rows over t >= t_eq (lattice units);
+    None for runs written before profiles.parquet had ``u_fluid``."""
+    g = _steady_profiles(run_dir, t_eq)
+    if g is None or "u_fluid" not in g.columns:
+        return None
+    return g["y"].to_numpy(), g["u_fluid"].to_numpy()
+
+
+def empty_channel_profile(cfg: Config) -> np.ndarray:
+    """u_x(y) of the empty channel at the same drive (site rows): the imposed profile, which is
+    also the discrete Stokes solution with no friction; with friction, the solver's own."""
+    L = cfg.L
+    y = np.arange(L) + 0.5
+    if getattr(cfg, "flow", "imposed") == "stokes" and getattr(cfg, "friction", 0.0) > 0:
+        from . import flow
+
+        d = cfg.derived
+        z = np.zeros((L, cfg.Lx_))
+        ux, _, _ = flow.solve(z, np.zeros((L + 1, cfg.Lx_)), eta=cfg.eta,
+                              friction=cfg.friction, G=float(d["G"]))
+        return ux.mean(axis=1)
+    return 4.0 * cfg.vmax * y * (L - y) / L**2
+
+
+def flow_rate_and_wall_stress(y: np.ndarray, u: np.ndarray, cfg: Config
+                              ) -> tuple[float, float, float]:
+    """(Q/Q0, mean wall shear stress, the empty channel's wall stress G L / 2): Q = sum_y u_x
+    (flux per unit length; Q0 of the empty channel at the same drive; Q0/Q is the relative
+    apparent viscosity); the wall stress eta du/dy at y = 0 and L from the quadratic through
+    the wall value 0 and the first two rows, (9 u_0 - u_1) / 3, averaged over both walls."""
+    u0 = empty_channel_profile(cfg)
+    q_rel = float(u.sum() / u0.sum()) if u0.sum() != 0 else float("nan")
+    eta = float(getattr(cfg, "eta", float("nan")))
+    lo = (9.0 * u[0] - u[1]) / 3.0
+    hi = (9.0 * u[-1] - u[-2]) / 3.0
+    tau = eta * 0.5 * (lo + hi)
+    G = float(cfg.derived.get("G", float("nan"))) if hasattr(cfg, "derived") else float("nan")
+    return q_rel, float(tau), G * cfg.L / 2.0
 
 
 # ----------------------------------------------------------------------------- analysis
@@ -489,7 +537,7 @@ def analyze(
     nan = float("nan")
     # columns that some runs cannot fill stay NaN, so every run has the same schema
     res.update(chi_tau=nan, chi_final=nan, P_max=nan, overlap_y0=nan, U_O_mean=nan,
-               U_O_rough=nan)
+               U_O_rough=nan, Q_rel=nan, wall_stress=nan, wall_stress_empty=nan)
 
     # --- velocities
     vpar_t, v_t = centre_of_mass_velocity(tr.vx, tr.vy, V)
@@ -575,7 +623,14 @@ def analyze(
     # --- P(y)
     mp = momentum_profile(d, cfg, t_eq)
     if mp is not None:
-        _write(d / "momentum_profile.parquet", {"y": mp[0], "P": mp[1], "density": mp[2]})
+        cols = {"y": mp[0], "P": mp[1], "density": mp[2]}
+        fp = fluid_profile(d, t_eq)
+        if fp is not None:
+            cols["u_fluid"] = fp[1]
+            cols["u_fluid_over_V"] = fp[1] / V
+            res["Q_rel"], res["wall_stress"], res["wall_stress_empty"] = (
+                flow_rate_and_wall_stress(fp[0], fp[1], cfg))
+        _write(d / "momentum_profile.parquet", cols)
         res["P_max"] = float(np.max(mp[1]))
 
     # --- overlap O(x, t; y0) and U_O(x)

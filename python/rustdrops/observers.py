@@ -87,21 +87,31 @@ class Trajectory(_Base):
 
 
 class Profiles(_Base):
-    """Momentum and density profiles per sample (for P(y))."""
+    """Momentum and density profiles per sample (for P(y)), and the fluid's mean velocity
+    u_x(y) on the site rows at the sample time (``u_fluid``, lattice units: the imposed profile
+    under ``flow = "imposed"``, the solved flow under ``"stokes"``)."""
 
     kind = "profiles"
 
     def __init__(self, L: int) -> None:
         self.rows_per_sample = L
+        self._u: np.ndarray | None = None
+
+    def before(self, sim: Simulation, index: int) -> list[pa.Table]:
+        ux, _ = sim.velocity()
+        self._u = ux.mean(axis=1)
+        return []
 
     def record(self, sample: Sample) -> list[pa.Table]:
         mom, den = sample.extra["momentum"], sample.extra["density"]
         L = mom.shape[-1]
+        u = self._u if self._u is not None else np.full(L, np.nan)
         return [pa.table({
             "t": np.full(L, sample.t),
             "y": np.arange(L, dtype=np.float64) + 0.5,
             "momentum": mom.reshape(-1),
             "density": den.reshape(-1),
+            "u_fluid": u,
         })]
 
 

@@ -66,6 +66,8 @@ def metadata(config: Config) -> dict[bytes, bytes]:
         b"rustdrops.version": __version__.encode(),
         b"rustdrops.L": str(config.L).encode(),
         b"rustdrops.Lx": str(config.Lx_).encode(),
+        # the capillary number of the Stokes flow (eta gamma_w R / sigma; see docs/model.md)
+        b"rustdrops.Ca": repr(float(config.derived["Ca"])).encode(),
     }
 
 

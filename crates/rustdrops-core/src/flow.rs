@@ -32,6 +32,14 @@ pub enum FlowView<'a> {
     Faces { ux: &'a [f64], uy: &'a [f64] },
 }
 
+/// A velocity field on the grid of this module, with its streamfunction where there is one.
+#[derive(Debug, Clone)]
+pub struct FaceFlow {
+    pub ux: Vec<f64>,
+    pub uy: Vec<f64>,
+    pub psi: Option<Vec<f64>>,
+}
+
 /// A source of the fluid velocity.
 pub trait FlowProvider: Send + Sync {
     /// Name as in the config key `flow`.
@@ -45,6 +53,18 @@ pub trait FlowProvider: Send + Sync {
     /// The streamfunction at the cell corners ((L + 1) x Lx), where the provider has one.
     fn stream_function(&self) -> Option<&[f64]> {
         None
+    }
+    /// For a flow solved from the droplets: the flow of the state as it is now, (u_x, u_y, psi),
+    /// without touching what the stepping uses (so a diagnostic never changes a trajectory, and
+    /// a resumed run samples the same flow). None for flows that do not depend on the state.
+    fn solve_now(
+        &mut self,
+        _boxes: &mut [&mut Subdomain],
+        _geo: &Geom,
+        _h: &HRows,
+        _on: bool,
+    ) -> Result<Option<FaceFlow>> {
+        Ok(None)
     }
     /// Whether each step needs a global solve from the droplets' state before the boxes move.
     fn needs_solve(&self) -> bool {
@@ -377,6 +397,32 @@ impl Stokes {
         }
     }
 
+    /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`).
+    fn forces_to_faces(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+    ) -> Result<()> {
+        self.gather_forces(boxes, geo, h);
+        let n = self.fx.len() as f64;
+        let (mx, my) = (
+            self.fx.iter().sum::<f64>() / n,
+            self.fy.iter().sum::<f64>() / n,
+        );
+        self.fx.iter_mut().for_each(|v| *v -= mx);
+        self.fy.iter_mut().for_each(|v| *v -= my);
+        crate::stokes::sites_to_faces(
+            geo.l,
+            geo.lx,
+            &self.fx,
+            &self.fy,
+            &mut self.fxf,
+            &mut self.fyf,
+        )?;
+        Ok(())
+    }
+
     /// The site forces of every mobile box (on the AVX2 build of the same code where the CPU
     /// has it: no FMA, the same bits).
     fn gather_forces(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
@@ -432,6 +478,23 @@ impl FlowProvider for Stokes {
     fn stream_function(&self) -> Option<&[f64]> {
         Some(&self.out.psi)
     }
+    fn solve_now(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+        on: bool,
+    ) -> Result<Option<FaceFlow>> {
+        let mut out = self.solver.new_flow();
+        self.forces_to_faces(boxes, geo, h)?;
+        let g = if on { self.g_on } else { 0.0 };
+        self.solver.solve(&self.fxf, &self.fyf, g, &mut out)?;
+        Ok(Some(FaceFlow {
+            ux: out.ux,
+            uy: out.uy,
+            psi: Some(out.psi),
+        }))
+    }
     fn solve(
         &mut self,
         boxes: &mut [&mut Subdomain],
@@ -443,22 +506,7 @@ impl FlowProvider for Stokes {
         if (self.calls - 1) % self.every != 0 {
             return Ok(());
         }
-        self.gather_forces(boxes, geo, h);
-        let n = self.fx.len() as f64;
-        let (mx, my) = (
-            self.fx.iter().sum::<f64>() / n,
-            self.fy.iter().sum::<f64>() / n,
-        );
-        self.fx.iter_mut().for_each(|v| *v -= mx);
-        self.fy.iter_mut().for_each(|v| *v -= my);
-        crate::stokes::sites_to_faces(
-            geo.l,
-            geo.lx,
-            &self.fx,
-            &self.fy,
-            &mut self.fxf,
-            &mut self.fyf,
-        )?;
+        self.forces_to_faces(boxes, geo, h)?;
         let g = if on { self.g_on } else { 0.0 };
         self.solver.solve(&self.fxf, &self.fyf, g, &mut self.out)
     }

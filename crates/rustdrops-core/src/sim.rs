@@ -471,6 +471,35 @@ impl Simulation {
         self.flow.as_ref()
     }
 
+    /// The fluid velocity of the state now, with the drive on: (u_x, u_y, psi) on the grid of
+    /// `flow.rs` (L x Lx, (L + 1) x Lx, (L + 1) x Lx). A flow solved from the droplets is solved
+    /// afresh from the current fields (the stepping's own flow is not touched); psi is None for
+    /// a provider without a streamfunction.
+    pub fn velocity_now(&mut self) -> Result<crate::flow::FaceFlow> {
+        let geo = self.geom;
+        if self.flow.needs_solve() {
+            let refs: Vec<&Subdomain> = self.boxes.iter().collect();
+            for (bi, chunk) in self.h.chunks_mut(H_BAND_ROWS * geo.lx).enumerate() {
+                gather_band(chunk, bi, &refs, &geo);
+            }
+            let bands = [self.h.as_slice()];
+            let h = HRows::new(&bands, geo.l, geo.lx);
+            let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
+            if let Some(f) = self.flow.solve_now(&mut refs, &geo, &h, true)? {
+                return Ok(f);
+            }
+        }
+        let (l, lx) = (geo.l, geo.lx);
+        let (ux, uy) = match self.flow.view(true) {
+            FlowView::Rows(v) => (
+                (0..l * lx).map(|k| v[k / lx]).collect(),
+                vec![0.0; (l + 1) * lx],
+            ),
+            FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
+        };
+        Ok(crate::flow::FaceFlow { ux, uy, psi: None })
+    }
+
     /// Refresh the `alone` flags if any box moved since they were computed.
     fn refresh_alone(&mut self) {
         if self.alone_at.len() != self.boxes.len()

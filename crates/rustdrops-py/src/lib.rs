@@ -577,53 +577,36 @@ impl Engine {
             .reshape([self.sim.n(), g.l])?)
     }
 
-    /// The fluid velocity now: u_x (L x Lx, at (x = i, y = j + 1/2)) and u_y ((L + 1) x Lx, at
-    /// (x = i + 1/2, y = j)); for the imposed flow, its profile on the faces.
+    /// The fluid velocity of the state now (drive on): u_x (L x Lx, at (x = i, y = j + 1/2))
+    /// and u_y ((L + 1) x Lx, at (x = i + 1/2, y = j)); solved afresh under flow = "stokes".
     fn velocity<'py>(
-        &self,
+        &mut self,
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
         let (l, lx) = (self.sim.geom.l, self.sim.geom.lx);
-        let (ux, uy) = match self.sim.flow().view(true) {
-            core::flow::FlowView::Rows(v) => (
-                (0..l * lx).map(|k| v[k / lx]).collect::<Vec<f64>>(),
-                vec![0.0; (l + 1) * lx],
-            ),
-            core::flow::FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
-        };
-        let a = ux.into_pyarray(py).reshape([l, lx])?;
-        let b = uy.into_pyarray(py).reshape([l + 1, lx])?;
+        let sim = &mut self.sim;
+        let f = py.detach(|| sim.velocity_now()).map_err(|e| raise(py, e))?;
+        let a = f.ux.into_pyarray(py).reshape([l, lx])?;
+        let b = f.uy.into_pyarray(py).reshape([l + 1, lx])?;
         Ok((a, b))
     }
 
-    /// The streamfunction at the cell corners ((L + 1) x Lx, at (x = i, y = j)), psi = 0 on
-    /// the lower wall; for the imposed flow, the running sum of its profile.
-    fn stream_function<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    /// The streamfunction of the state now at the cell corners ((L + 1) x Lx, at (x = i,
+    /// y = j)), psi = 0 on the lower wall; for a flow without one, the running sum of u_x.
+    fn stream_function<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (l, lx) = (self.sim.geom.l, self.sim.geom.lx);
-        let psi = match (
-            self.sim.flow().stream_function(),
-            self.sim.flow().view(true),
-        ) {
-            (Some(p), _) => p.to_vec(),
-            (None, core::flow::FlowView::Rows(v)) => {
-                let mut out = vec![0.0; (l + 1) * lx];
-                for j in 0..l {
-                    for i in 0..lx {
-                        out[(j + 1) * lx + i] = out[j * lx + i] + v[j];
-                    }
+        let sim = &mut self.sim;
+        let f = py.detach(|| sim.velocity_now()).map_err(|e| raise(py, e))?;
+        let ux = f.ux;
+        let psi = f.psi.unwrap_or_else(|| {
+            let mut out = vec![0.0; (l + 1) * lx];
+            for j in 0..l {
+                for i in 0..lx {
+                    out[(j + 1) * lx + i] = out[j * lx + i] + ux[j * lx + i];
                 }
-                out
             }
-            (None, core::flow::FlowView::Faces { ux, .. }) => {
-                let mut out = vec![0.0; (l + 1) * lx];
-                for j in 0..l {
-                    for i in 0..lx {
-                        out[(j + 1) * lx + i] = out[j * lx + i] + ux[j * lx + i];
-                    }
-                }
-                out
-            }
-        };
+            out
+        });
         Ok(psi.into_pyarray(py).reshape([l + 1, lx])?)
     }
 
