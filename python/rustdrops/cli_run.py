@@ -50,8 +50,10 @@ def _run(args: argparse.Namespace) -> int:
         steps = (cfg.t_relax + cfg.t_sim) / cfg.dt_
         dts = (f"dt chosen after relaxation for target_error = {cfg.target_error:g}"
                if cfg.target_error is not None else f"dt = {cfg.dt_}")
+        fluid = (f"Stokes flow (eta = {cfg.eta:g}, Ca = {der['Ca']:.3g}), " if cfg.flow == "stokes"
+                 else "")
         print(f"{cfg.n_droplets} droplets in {cfg.Lx_} x {cfg.L}, d = {cfg.d}, Pe = {cfg.Pe}, "
-              f"{cfg.dynamics}, {dts} (explicit bound {der['dt_bound']:.4g}), "
+              f"{fluid}{cfg.dynamics}, {dts} (explicit bound {der['dt_bound']:.4g}), "
               f"boxes {w} x {h}, {cfg.n_droplets * w * h * steps:.2e} site-updates",
               file=sys.stderr)
     table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False)
