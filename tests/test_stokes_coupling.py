@@ -119,3 +119,15 @@ def test_analyze_reports_the_flow_rate_and_wall_stress(tmp_path) -> None:  # typ
     assert "u_fluid" in prof and len(prof["u_fluid"]) == 48
     meta = pq.read_metadata(tmp_path / "sto" / "trajectory.parquet").metadata
     assert float(meta[b"rustdrops.Ca"]) > 0
+
+
+def test_a_too_fast_solved_flow_stops_with_a_clear_error(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from rustdrops.errors import BlowupError
+
+    # eta tiny: the droplets' own capillary forces drive a flow past the advective limit
+    cfg = rustdrops.Config(L=48, packing_fraction=0.4, t_relax=0, t_sim=200, sample_every=10,
+                           Pe=1.0, flow="stokes", eta=1e-6)
+    with pytest.raises(BlowupError, match=r"fluid speed max\|u\|.*exceeds the advective limit"):
+        rustdrops.run(cfg, tmp_path / "fast")
+    # the run keeps what it computed and says why it stopped
+    assert "fluid speed" in (tmp_path / "fast" / "error.txt").read_text()

@@ -30,6 +30,19 @@ pub enum Error {
         droplet: usize,
         l_sub: usize,
     },
+    /// The solved fluid flow became too fast for the explicit advection.
+    #[error(
+        "fluid speed max|u| = {umax:.3e} at t = {t} (step {step}) exceeds the advective limit \
+         max|u| dt <= {limit} (max|u| <= {:.3e}); lower Pe or dt, or raise eta",
+        limit / dt
+    )]
+    Courant {
+        t: f64,
+        step: u64,
+        umax: f64,
+        dt: f64,
+        limit: f64,
+    },
     /// A checkpoint could not be decoded.
     #[error("checkpoint: {0}")]
     Checkpoint(String),

@@ -194,6 +194,10 @@ pub struct Params {
     pub flow_every: usize,
 }
 
+/// Largest advective Courant number max|u| dt: checked on vmax by `validate` and, for a flow
+/// solved from the droplets, on the solved flow at run time.
+pub const COURANT_MAX: f64 = 0.1;
+
 /// D* of [`Params::etd_bound`] (rounded down).
 pub const ETD1_DSTAR: f64 = 3.4329;
 /// D* of [`Params::etd_bound`] (rounded down).
@@ -413,7 +417,7 @@ impl Params {
         // Advective CFL of forward Euler with central differences (damped by diffusion; keep
         // the Courant number small so advection never sets the stability).
         let courant = self.vmax() * self.dt;
-        if courant > 0.1 {
+        if courant > COURANT_MAX {
             return Err(Error::config(
                 "Pe",
                 format!(

@@ -263,6 +263,28 @@ fn box_step(
     }
 }
 
+/// After a flow solve: the advective Courant number of the solved flow.
+fn courant_check(
+    flow: &dyn FlowProvider,
+    params: &Params,
+    on: bool,
+    t: f64,
+    step: u64,
+) -> Result<()> {
+    let umax = flow.max_speed(on);
+    let limit = crate::params::COURANT_MAX;
+    if umax.is_nan() || umax * params.dt > limit {
+        return Err(Error::Courant {
+            t,
+            step,
+            umax,
+            dt: params.dt,
+            limit,
+        });
+    }
+    Ok(())
+}
+
 /// The Check phase: health checks and recentring from the boxes' fresh moments, and the lone-box
 /// flags when a box moved. Returns whether any box moved.
 fn check_phase<B: std::ops::DerefMut<Target = Subdomain>>(
@@ -572,6 +594,8 @@ impl Simulation {
                         let h = HRows::new(&bands, geo.l, geo.lx);
                         let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
                         self.flow.solve(&mut refs, &geo, &h, on)?;
+                        let step = self.step;
+                        courant_check(self.flow.as_ref(), &self.params, on, self.time(), step)?;
                     }
                     Phase::Boxes => {
                         let bands = [self.h.as_slice()];
@@ -659,7 +683,12 @@ impl Simulation {
                 let h = HRows::new(&hs, H_BAND_ROWS, lx);
                 let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
                 let mut refs: Vec<&mut Subdomain> = guards.iter_mut().map(|g| &mut **g).collect();
-                if let Err(e) = flow.write().unwrap().solve(&mut refs, &geo, &h, on) {
+                let mut fl = flow.write().unwrap();
+                let step = if on { counter - 1 } else { flow_step };
+                let checked = fl.solve(&mut refs, &geo, &h, on).and_then(|_| {
+                    courant_check(fl.as_ref(), params, on, step as f64 * params.dt, step)
+                });
+                if let Err(e) = checked {
                     fail(s, e);
                 }
             }

@@ -22,7 +22,7 @@ use rustdrops_core::{Dynamics, Error, InitSpec, Params, SampleSpec, Stencil};
 fn raise(py: Python<'_>, e: Error) -> PyErr {
     let (name, key) = match &e {
         Error::Config { key, .. } => ("ConfigError", Some(key.clone())),
-        Error::Blowup { .. } => ("BlowupError", None),
+        Error::Blowup { .. } | Error::Courant { .. } => ("BlowupError", None),
         Error::Escape { .. } => ("EscapeError", None),
         Error::Checkpoint(_) => ("CheckpointError", None),
     };
