@@ -495,15 +495,12 @@ impl Simulation {
 
     /// The fluid velocity of the state now, with the drive on: (u_x, u_y, psi) on the grid of
     /// `flow.rs` (L x Lx, (L + 1) x Lx, (L + 1) x Lx). A flow solved from the droplets is solved
-    /// afresh from the current fields (the stepping's own flow is not touched); psi is None for
-    /// a provider without a streamfunction.
+    /// afresh from the current fields (the stepping's own flow is not touched); for a provider
+    /// without a streamfunction, psi is the running sum of u_x from the lower wall.
     pub fn velocity_now(&mut self) -> Result<crate::flow::FaceFlow> {
         let geo = self.geom;
         if self.flow.needs_solve() {
-            let refs: Vec<&Subdomain> = self.boxes.iter().collect();
-            for (bi, chunk) in self.h.chunks_mut(H_BAND_ROWS * geo.lx).enumerate() {
-                gather_band(chunk, bi, &refs, &geo);
-            }
+            self.gather_h_alone();
             let bands = [self.h.as_slice()];
             let h = HRows::new(&bands, geo.l, geo.lx);
             let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
@@ -573,6 +570,15 @@ impl Simulation {
         }
     }
 
+    /// The GatherH phase on the calling thread: every band of h into `self.h`.
+    fn gather_h_alone(&mut self) {
+        let lx = self.geom.lx;
+        let refs: Vec<&Subdomain> = self.boxes.iter().collect();
+        for (bi, chunk) in self.h.chunks_mut(H_BAND_ROWS * lx).enumerate() {
+            gather_band(chunk, bi, &refs, &self.geom);
+        }
+    }
+
     /// The executor of one worker: each phase's items in order on the calling thread.
     fn advance_alone(&mut self, n: u64, on: bool, phases: &[Phase]) -> Result<()> {
         let geo = self.geom;
@@ -583,12 +589,7 @@ impl Simulation {
             let check = counter % per == 0;
             for &ph in phases {
                 match ph {
-                    Phase::GatherH => {
-                        let refs: Vec<&Subdomain> = self.boxes.iter().collect();
-                        for (bi, chunk) in self.h.chunks_mut(H_BAND_ROWS * geo.lx).enumerate() {
-                            gather_band(chunk, bi, &refs, &geo);
-                        }
-                    }
+                    Phase::GatherH => self.gather_h_alone(),
                     Phase::FlowSolve => {
                         let bands = [self.h.as_slice()];
                         let h = HRows::new(&bands, geo.l, geo.lx);

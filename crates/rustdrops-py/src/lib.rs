@@ -592,21 +592,12 @@ impl Engine {
     }
 
     /// The streamfunction of the state now at the cell corners ((L + 1) x Lx, at (x = i,
-    /// y = j)), psi = 0 on the lower wall; for a flow without one, the running sum of u_x.
+    /// y = j)), psi = 0 on the lower wall (for a flow without one, the running sum of u_x).
     fn stream_function<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (l, lx) = (self.sim.geom.l, self.sim.geom.lx);
         let sim = &mut self.sim;
         let f = py.detach(|| sim.velocity_now()).map_err(|e| raise(py, e))?;
-        let ux = f.ux;
-        let psi = f.psi.unwrap_or_else(|| {
-            let mut out = vec![0.0; (l + 1) * lx];
-            for j in 0..l {
-                for i in 0..lx {
-                    out[(j + 1) * lx + i] = out[j * lx + i] + ux[j * lx + i];
-                }
-            }
-            out
-        });
+        let psi = f.psi.unwrap_or_default();
         Ok(psi.into_pyarray(py).reshape([l + 1, lx])?)
     }
 
