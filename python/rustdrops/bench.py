@@ -19,6 +19,14 @@ Figures (per scene and thread count):
   ratio of the times per time unit (same scene, same dt), the fair comparison since the NumPy
   code updates L x Lx sites per droplet where the engine updates only its box. Without a source
   checkout (an installed wheel) the NumPy columns are empty.
+* Under ``flow = "stokes"`` (``--set flow=stokes``), the same relaxed scene is also stepped
+  under ``flow = "imposed"`` in the same repeats (interleaved), and the engine's own timer of
+  the FlowSolve phase (force gather, mean removal, transforms, banded solves) splits the step:
+  ``flow_s_per_step`` (that phase) against ``field_s_per_step`` (the rest of the stokes step:
+  h, the box updates with flux-form advection by the face velocities, their windows, checks);
+  ``flow_over_field`` is their ratio (issue 11 asks <= 0.5), and ``overhead_vs_imposed`` =
+  (stokes step - imposed step) / imposed step, the whole price of the coupling (the general
+  flux-form advection included).
 """
 
 from __future__ import annotations
@@ -75,6 +83,14 @@ class BenchRow:
     repeats: int
     engine_times: list[float]
     ref_times: list[float]
+    flow: str = "imposed"
+    flow_every: int = 1
+    s_per_step: float | None = None
+    imposed_s_per_step: float | None = None
+    flow_s_per_step: float | None = None
+    field_s_per_step: float | None = None
+    flow_over_field: float | None = None
+    overhead_vs_imposed: float | None = None
 
 
 def bench_config(L: int, threads: int, **overrides: Any) -> Config:
@@ -134,11 +150,23 @@ def run_bench(
             r_t: list[float] = []
             e_c: list[float] = []
             r_c: list[float] = []
+            f_t: list[float] = []
+            i_t: list[float] = []
+            twin = None
+            if cfg.flow != "imposed":
+                twin = Simulation(cfg.replace(flow="imposed"))
+                twin.load_fields(sim.state_bytes())
             for _ in range(repeats):
+                f0 = sim.flow_seconds
                 c0, t0 = time.process_time(), time.perf_counter()
                 sim.step(steps)
                 e_t.append(time.perf_counter() - t0)
                 e_c.append(time.process_time() - c0)
+                f_t.append(sim.flow_seconds - f0)
+                if twin is not None:
+                    t0 = time.perf_counter()
+                    twin.step(steps)
+                    i_t.append(time.perf_counter() - t0)
                 c0 = time.process_time()
                 r_t.append(_rustdrops.reference_kernel_seconds(n, bw, bh, steps, th))
                 r_c.append(time.process_time() - c0)
@@ -157,7 +185,16 @@ def run_bench(
                 engine_cpu_sups=sites / statistics.median(e_c),
                 ref_cpu_sups=sites / statistics.median(r_c),
                 repeats=repeats, engine_times=e_t, ref_times=r_t,
+                flow=cfg.flow, flow_every=cfg.flow_every, s_per_step=te / steps,
             )
+            if twin is not None:
+                # the medians of the per-repeat splits (each repeat's flow and rest together)
+                fl = statistics.median(f_t) / steps
+                rest = statistics.median(e - f for e, f in zip(e_t, f_t, strict=True)) / steps
+                ti = statistics.median(i_t) / steps
+                row.imposed_s_per_step, row.flow_s_per_step = ti, fl
+                row.field_s_per_step, row.flow_over_field = rest, fl / rest
+                row.overhead_vs_imposed = (te / steps - ti) / ti
             rows.append(row)
             if log is not None:
                 log(format_row(row))
@@ -172,9 +209,15 @@ HEADER = (f"{'L':>5} {'thr':>3} {'N':>4} {'box':>4} {'dt':>6} {'dt_bound':>8} "
 def format_row(r: BenchRow) -> str:
     nps = "-" if r.numpy_s_per_unit is None else f"{r.numpy_s_per_unit:12.4g}"
     spd = "-" if r.speedup_vs_numpy is None else f"{r.speedup_vs_numpy:8.1f}"
-    return (f"{r.L:>5} {r.threads:>3} {r.droplets:>4} {r.box:>4} {r.dt:>6.3g} "
+    line = (f"{r.L:>5} {r.threads:>3} {r.droplets:>4} {r.box:>4} {r.dt:>6.3g} "
             f"{r.dt_bound:>8.4f} {r.engine_sups:>12.3e} {r.engine_s_per_unit:>9.4g} "
             f"{r.ref_sups:>10.3e} {r.fraction_of_ref:>7.2f} {nps:>12} {spd:>8}")
+    if r.flow_over_field is not None and r.overhead_vs_imposed is not None:
+        line += (f"\n      {r.flow} flow_every={r.flow_every}: flow {r.flow_s_per_step:.3e} s/step"
+                 f", phase field {r.field_s_per_step:.3e} s/step, flow/field "
+                 f"{r.flow_over_field:.2f}; imposed {r.imposed_s_per_step:.3e} s/step, "
+                 f"stokes/imposed - 1 = {r.overhead_vs_imposed:+.2f}")
+    return line
 
 
 def rows_to_dicts(rows: list[BenchRow]) -> list[dict[str, Any]]:

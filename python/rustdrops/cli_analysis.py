@@ -8,6 +8,10 @@ from pathlib import Path
 
 from .errors import ConfigError
 
+#: the --flow overlays of snapshot and movie (rustdrops.plots.FLOW_OVERLAYS; not imported
+#: from there to keep matplotlib out of the CLI's start-up)
+FLOW_CHOICES = ("none", "speed", "streamlines")
+
 
 def _droplets(text: str | None) -> list[int] | None:
     if text is None:
@@ -42,8 +46,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="PNG panels of a run (DIR/plots/*.png)",
                        description="Write the paper's panels for one run to DIR/plots/: "
                        "velocity time series, velocity PDF, overlap kymograph and U_O(x), "
-                       "chi(t), P(y), Psi_6(t), MSD, tracked droplets. Runs 'analyze' first "
-                       "if needed.")
+                       "chi(t), P(y), the fluid's and the droplets' velocity profiles u_x(y) "
+                       "(velocity_profiles.png), Psi_6(t), MSD, tracked droplets. Runs "
+                       "'analyze' first if needed.")
     p.add_argument("dir", type=Path)
     p.add_argument("--droplet", type=int, default=0, help="droplet of the velocity time series")
     p.add_argument("--t-eq", type=float, default=None, help="re-analyse with this t_eq")
@@ -52,12 +57,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("snapshot", help="draw the droplet fields at time T (PNG)",
                        description="Draw the stored field snapshot nearest to time T: droplet "
                        "fields with outlines, Delaunay bonds, defects (interior droplets with "
-                       "coordination != 6) and a reference droplet (red star).")
+                       "coordination != 6) and a reference droplet (red star); with --flow, "
+                       "the fluid too (the stored streamfunction of a stokes run, the "
+                       "Poiseuille profile of an imposed one).")
     p.add_argument("dir", type=Path)
     p.add_argument("--t", type=float, required=True, help="time (nearest snapshot is used)")
     p.add_argument("--droplet", type=int, default=0, help="reference droplet (red star)")
     p.add_argument("--out", type=Path, default=None,
-                   help="PNG path (default DIR/plots/snapshot_t<T>.png)")
+                   help="PNG path (default DIR/plots/snapshot_t<T>.png, "
+                   "snapshot_t<T>_<FLOW>.png with --flow)")
+    p.add_argument("--flow", choices=FLOW_CHOICES, default="none",
+                   help="fluid overlay: none (default), speed (|u| as the colour layer under "
+                   "the outlines) or streamlines (contour lines of the streamfunction)")
     p.set_defaults(func=_snapshot)
 
     p = sub.add_parser("movie", help="MP4 (or GIF) of the field snapshots",
@@ -69,6 +80,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-frames", type=int, default=300)
     p.add_argument("--droplet", type=int, default=0, help="reference droplet (red star)")
     p.add_argument("--gif", action="store_true", help="write a GIF instead of an MP4")
+    p.add_argument("--flow", choices=FLOW_CHOICES, default="none",
+                   help="fluid overlay, as for 'snapshot' (speed colour scale 0 to 1.1 Pe)")
     p.set_defaults(func=_movie)
 
 
@@ -101,7 +114,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _snapshot(args: argparse.Namespace) -> int:
     from .plots import snapshot
 
-    print(f"wrote {snapshot(args.dir, args.t, droplet=args.droplet, out=args.out)}")
+    print(f"wrote {snapshot(args.dir, args.t, droplet=args.droplet, out=args.out, flow=args.flow)}")
     return 0
 
 
@@ -111,6 +124,6 @@ def _movie(args: argparse.Namespace) -> int:
     if args.fps < 1 or args.max_frames < 1:
         raise ConfigError("--fps and --max-frames must be >= 1", "fps")
     path = movie(args.dir, out=args.out, fps=args.fps, max_frames=args.max_frames,
-                 droplet=args.droplet, gif=args.gif)
+                 droplet=args.droplet, gif=args.gif, flow=args.flow)
     print(f"wrote {path}")
     return 0

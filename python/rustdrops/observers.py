@@ -141,12 +141,18 @@ class Overlap(_Base):
 
 class Snapshots(_Base):
     """Compact field snapshots (droplet label and phi quantised to 8 bits) every ``stride``
-    samples."""
+    samples; with ``stream=True`` (runs with ``flow = "stokes"``) also the streamfunction of
+    the state at the snapshot time, ``psi``: ``Simulation.stream_function()`` as float32,
+    (L + 1) x Lx row-major, entry ``[j, i]`` at the cell corner (x = i, y = j), psi = 0 on the
+    lower wall (u_x = d_y psi, u_y = -d_x psi; lattice units). Imposed-flow runs store no
+    ``psi`` (their streamfunction follows from the config:
+    ``rustdrops.plots.imposed_stream_function``)."""
 
     kind = "snapshots"
 
-    def __init__(self, stride: int) -> None:
+    def __init__(self, stride: int, stream: bool = False) -> None:
         self.stride = stride
+        self.stream = stream
 
     def before(self, sim: Simulation, index: int) -> list[pa.Table]:
         if not (self.stride and index % self.stride == 0):
@@ -154,20 +160,25 @@ class Snapshots(_Base):
         label, phimax = sim.composite()
         lab = pa.array([label.astype(np.int16).ravel()], type=pa.list_(pa.int16()))
         q = np.clip(np.rint(phimax / PHI0 * 255.0), 0, 255).astype(np.uint8).ravel()
-        return [pa.table({"t": pa.array([sim.t]), "label": lab,
-                          "phi": pa.array([q], type=pa.list_(pa.uint8()))})]
+        cols: dict[str, Any] = {"t": pa.array([sim.t]), "label": lab,
+                                "phi": pa.array([q], type=pa.list_(pa.uint8()))}
+        if self.stream:
+            psi = np.asarray(sim.stream_function(), dtype=np.float32).ravel()
+            cols["psi"] = pa.array([psi], type=pa.list_(pa.float32()))
+        return [pa.table(cols)]
 
 
 def default_observers(cfg: Any) -> list[Observer]:
     """The observers a config asks for: trajectory and profiles always, overlap and snapshots
-    at their strides (``overlap_every``, ``snapshot_every``)."""
+    at their strides (``overlap_every``, ``snapshot_every``; snapshots with the
+    streamfunction ``psi`` when ``flow = "stokes"``)."""
     obs: list[Observer] = [Trajectory(cfg.n_droplets), Profiles(cfg.L)]
     ovl = cfg.overlap_every_ // cfg.sample_every
     snap = cfg.snapshot_every_ // cfg.sample_every
     if ovl:
         obs.append(Overlap(ovl, cfg.overlap_dy))
     if snap:
-        obs.append(Snapshots(snap))
+        obs.append(Snapshots(snap, stream=getattr(cfg, "flow", "imposed") == "stokes"))
     return obs
 
 

@@ -24,12 +24,14 @@ from matplotlib.figure import Figure
 from .config import Config
 from .errors import ConfigError
 from .neighbours import delaunay_bonds
-from .observables import analyze, load_config
+from .observables import analyze, empty_channel_profile, load_config
 
 PANEL_PX = (640, 480)
 DPI = 100
-PLOTS = ("velocity_timeseries", "velocity_pdf", "overlap", "chi", "momentum_profile", "psi6",
-         "msd", "tracks")
+PLOTS = ("velocity_timeseries", "velocity_pdf", "overlap", "chi", "momentum_profile",
+         "velocity_profiles", "psi6", "msd", "tracks")
+#: what ``snapshot(..., flow=)`` and ``movie(..., flow=)`` draw of the fluid
+FLOW_OVERLAYS = ("none", "speed", "streamlines")
 
 
 def params_title(cfg: Config) -> str:
@@ -167,6 +169,12 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
     ax.set_title(f"momentum profile (t >= {t_eq_v:g})\n{title}", fontsize=9)
     written.append(_save(fig, out / "momentum_profile.png"))
 
+    # fluid and droplet velocity profiles, with the empty channel as reference
+    fig, ax = _panel()
+    draw_velocity_profiles(ax, mp, cfg)
+    ax.set_title(f"velocity profiles (t >= {t_eq_v:g}), {flow_title(cfg)}\n{title}", fontsize=9)
+    written.append(_save(fig, out / "velocity_profiles.png"))
+
     # Psi_6(t), Fig S4b
     fig, ax = _panel()
     tsn = ts.filter(pl.col("Psi_6").is_not_nan())
@@ -219,6 +227,62 @@ def plot_run(run_dir: str | Path, *, droplet: int = 0, t_eq: float | None = None
     return written
 
 
+def flow_title(cfg: Config) -> str:
+    """``flow = imposed`` or ``flow = stokes, eta = ..., Ca = ...`` (for titles)."""
+    flow = str(getattr(cfg, "flow", "imposed"))
+    if flow != "stokes":
+        return f"flow = {flow}"
+    ca = float(cfg.derived.get("Ca", float("nan")))
+    return f"flow = stokes, $\\eta$ = {cfg.eta:g}, Ca = {ca:.3g}"
+
+
+def droplet_velocity_profile(mp: pl.DataFrame, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+    """(y, u_d(y)/V) from ``momentum_profile.parquet``: the droplets' mean x velocity per site
+    row, each droplet's velocity weighted by its phi in that row,
+    u_d(y) = sum_i v_i,x sum_x phi_i / sum_i sum_x phi_i = P(y) L_x / (phi0 density(y)).
+    NaN in rows where the droplets' density is below 1e-3 of its largest value."""
+    y = mp["y"].to_numpy()
+    den = mp["density"].to_numpy()
+    P = mp["P"].to_numpy()
+    ok = den > 1e-3 * den.max() if den.size and den.max() > 0 else np.zeros(den.shape, bool)
+    u = np.full(y.shape, np.nan)
+    u[ok] = P[ok] * cfg.Lx_ / (2.0 * den[ok])  # phi0 = 2
+    return y, u
+
+
+def draw_velocity_profiles(ax: Axes, mp: pl.DataFrame | None, cfg: Config) -> None:
+    """The droplets' and the fluid's mean u_x(y) in units of V on ``ax``, and the empty
+    channel's profile at the same drive (Poiseuille; Brinkman under ``stokes`` with
+    ``friction > 0``) as a thin dashed reference line. The
+    fluid line needs the ``u_fluid`` column (runs before it have only the droplets')."""
+    L = cfg.L
+    yw = np.r_[0.0, np.arange(L) + 0.5, float(L)]
+    uw = np.r_[0.0, empty_channel_profile(cfg) / cfg.V, 0.0]
+    if mp is None:
+        ax.text(0.5, 0.5, "no momentum_profile.parquet (no profiles.parquet)", ha="center",
+                transform=ax.transAxes)
+    else:
+        if "u_fluid_over_V" in mp.columns:
+            fluid = "solved Stokes flow" if getattr(cfg, "flow", "") == "stokes" else "imposed"
+            ax.plot(np.r_[0.0, mp["y"].to_numpy(), float(L)],
+                    np.r_[0.0, mp["u_fluid_over_V"].to_numpy(), 0.0], color="tab:blue",
+                    lw=2.2, alpha=0.8, label=f"fluid $\\langle u_x\\rangle_x(y)$ ({fluid})")
+        else:
+            ax.text(0.5, 0.04, "fluid profile not recorded (profiles.parquet has no u_fluid)",
+                    ha="center", fontsize=8, color="tab:blue", transform=ax.transAxes)
+        y, u = droplet_velocity_profile(mp, cfg)
+        ax.plot(y, u, color="tab:orange", lw=1.4,
+                label=r"droplets $\langle v_x\rangle_\phi(y)$ ($\phi$-weighted)")
+    brinkman = getattr(cfg, "flow", "") == "stokes" and getattr(cfg, "friction", 0.0) > 0
+    ax.plot(yw, uw, color="k", ls="--", lw=0.7,
+            label=f"empty channel ({'Brinkman' if brinkman else 'Poiseuille'})")
+    ax.set_xlim(0, L)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel(r"$y$ [$\Delta x$]")
+    ax.set_ylabel(r"velocity $u_x$ [$V = M\epsilon/L$]")
+    ax.legend(fontsize=8, loc="lower center")
+
+
 # ----------------------------------------------------------------------------- snapshots
 
 
@@ -252,6 +316,16 @@ def _decode(table: pa.Table, row: int, cfg: Config) -> tuple[float, np.ndarray, 
     return t, lab.reshape(cfg.L, cfg.Lx_), (q / 255.0 * 2.0).reshape(cfg.L, cfg.Lx_)
 
 
+def _outlines(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Sites where the droplet owning a body site (phi > 1) changes."""
+    body = np.where(phi > 1.0, label, -1)
+    edge = np.zeros(label.shape, dtype=bool)
+    for ax in (0, 1):
+        r = np.roll(body, 1, axis=ax)
+        edge |= (body != r) & ((body >= 0) | (r >= 0))
+    return edge
+
+
 def field_image(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """RGB image (L, Lx, 3): each droplet in its own colour with brightness phi / phi0, white
     background, black outlines where the droplet owning a body site (phi > 1) changes."""
@@ -259,22 +333,86 @@ def field_image(label: np.ndarray, phi: np.ndarray) -> np.ndarray:
     col = np.asarray(cmap((np.maximum(label, 0) * 7 % 20) / 19.999))[..., :3]
     a = np.clip(phi / 2.0, 0.0, 1.0)[..., None] * (label >= 0)[..., None]
     rgb = 1.0 - (1.0 - col) * a
-    body = np.where(phi > 1.0, label, -1)
-    edge = np.zeros(label.shape, dtype=bool)
-    for ax in (0, 1):
-        r = np.roll(body, 1, axis=ax)
-        edge |= (body != r) & ((body >= 0) | (r >= 0))
-    rgb[edge] = 0.0
+    rgb[_outlines(label, phi)] = 0.0
     return rgb
 
 
-def draw_snapshot(ax: Axes, table: pa.Table, cfg: Config, row: int,
-                  positions: pl.DataFrame, droplet: int | None) -> float:
-    """Draw snapshot ``row`` of the snapshots ``table`` (fields, outlines, Delaunay bonds,
-    defects, reference droplet)."""
-    t, lab, phi = _decode(table, row, cfg)
-    ax.imshow(field_image(lab, phi), origin="lower", extent=(0, cfg.Lx_, 0, cfg.L),
+def imposed_stream_function(cfg: Config) -> np.ndarray:
+    """The streamfunction of the imposed flow (``flow = "imposed"``) at the cell corners,
+    (L + 1) x Lx, entry ``[j, i]`` at (x = i, y = j), psi = 0 on the lower wall:
+    psi(j) = (4 v_max / L^2) (L j^2 / 2 - j^3 / 3 + j / 12), the running sum of the face
+    velocities u_x(j + 1/2) = 4 v_max (j + 1/2)(L - j - 1/2) / L^2 (so psi[j+1] - psi[j] is
+    ``Simulation.velocity()``'s u_x exactly; the j/12 is the midpoint rule's correction to the
+    continuum integral)."""
+    L = cfg.L
+    j = np.arange(L + 1, dtype=np.float64)
+    psi = 4.0 * cfg.vmax / L**2 * (L * j**2 / 2.0 - j**3 / 3.0 + j / 12.0)
+    return np.repeat(psi[:, None], cfg.Lx_, axis=1)
+
+
+def snapshot_stream_function(table: pa.Table, row: int, cfg: Config) -> np.ndarray:
+    """psi ((L + 1) x Lx, lattice units) of snapshot ``row``: the stored ``psi`` column of a
+    ``flow = "stokes"`` run, the imposed profile's (:func:`imposed_stream_function`)
+    otherwise."""
+    if "psi" in table.column_names:
+        tab = table.slice(row, 1)
+        psi = np.asarray(tab["psi"].combine_chunks().flatten().to_numpy(), dtype=np.float64)
+        return psi.reshape(cfg.L + 1, cfg.Lx_)
+    if getattr(cfg, "flow", "imposed") == "stokes":
+        raise ConfigError("snapshot: this stokes run's snapshots.parquet has no psi column "
+                          "(written before snapshots stored the flow); use --flow none", "flow")
+    return imposed_stream_function(cfg)
+
+
+def site_velocity(psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(u_x, u_y) at the sites (L x Lx, site ``[r, c]`` at (c + 1/2, r + 1/2)) from psi at the
+    corners: the face velocities u_x = d_y psi, u_y = -d_x psi averaged over the two faces of
+    each site (periodic in x; ``rustdrops.flow.faces_to_sites``)."""
+    from .flow import faces_to_sites
+
+    # u_x (L x Lx) at (i, j + 1/2), u_y ((L + 1) x Lx) at (i + 1/2, j)
+    return faces_to_sites(psi[1:] - psi[:-1], psi - np.roll(psi, -1, axis=1))
+
+
+def _draw_flow(ax: Axes, psi: np.ndarray, cfg: Config, flow: str, label: np.ndarray,
+               phi: np.ndarray) -> None:
+    """The fluid under (``speed``) or over (``streamlines``) the droplet picture."""
+    L, Lx = cfg.L, cfg.Lx_
+    if flow == "speed":
+        ux, uy = site_velocity(psi)
+        speed = np.hypot(ux, uy) / cfg.V
+        top = 1.1 * cfg.Pe if cfg.Pe > 0 else max(float(speed.max()), 1e-300)
+        im = ax.imshow(speed, origin="lower", extent=(0, Lx, 0, L), interpolation="nearest",
+                       cmap="viridis", vmin=0.0, vmax=top)
+        rgba = np.zeros((L, Lx, 4))
+        rgba[_outlines(label, phi), 3] = 1.0      # black outlines, transparent elsewhere
+        ax.imshow(rgba, origin="lower", extent=(0, Lx, 0, L), interpolation="nearest")
+        cax = ax.inset_axes((1.012, 0.0, 0.015, 1.0))
+        ax.figure.colorbar(im, cax=cax, extend="max", label=r"fluid speed $|u|$ [$V$]")
+        return
+    ax.imshow(field_image(label, phi), origin="lower", extent=(0, Lx, 0, L),
               interpolation="nearest")
+    # psi at the corners x = 0..Lx (the column x = Lx is x = 0 again), y = 0..L
+    pe = np.concatenate([psi, psi[:, :1]], axis=1)
+    lo, hi = float(pe.min()), float(pe.max())
+    if hi > lo:
+        ax.contour(np.arange(Lx + 1), np.arange(L + 1), pe, levels=np.linspace(lo, hi, 18)[1:-1],
+                   colors="navy", linewidths=0.7, linestyles="solid")
+
+
+def draw_snapshot(ax: Axes, table: pa.Table, cfg: Config, row: int,
+                  positions: pl.DataFrame, droplet: int | None, flow: str = "none") -> float:
+    """Draw snapshot ``row`` of the snapshots ``table`` (fields, outlines, Delaunay bonds,
+    defects, reference droplet); ``flow`` (one of :data:`FLOW_OVERLAYS`): ``"speed"`` draws
+    the fluid speed |u|/V as the colour layer under the outlines (instead of the droplet
+    colours), ``"streamlines"`` contour lines of the streamfunction psi (16 levels evenly
+    spaced in psi: equal flux between neighbouring lines) over the fields."""
+    t, lab, phi = _decode(table, row, cfg)
+    if flow == "none":
+        ax.imshow(field_image(lab, phi), origin="lower", extent=(0, cfg.Lx_, 0, cfg.L),
+                  interpolation="nearest")
+    else:
+        _draw_flow(ax, snapshot_stream_function(table, row, cfg), cfg, flow, lab, phi)
     times = positions["t"].unique().sort().to_numpy()
     tn = times[np.argmin(np.abs(times - t))]
     fr = positions.filter(pl.col("t") == tn).sort("droplet")
@@ -308,8 +446,13 @@ def draw_snapshot(ax: Axes, table: pa.Table, cfg: Config, row: int,
     ax.set_ylim(0, cfg.L)
     ax.set_xlabel(r"$x$ [$\Delta x$]")
     ax.set_ylabel(r"$y$ [$\Delta x$]")
-    ax.set_title(f"{params_title(cfg)}\nt = {t:g} (flow +x); defects: interior droplets "
-                 "with coordination != 6", fontsize=9)
+    if flow == "none":
+        ax.set_title(f"{params_title(cfg)}\nt = {t:g} (flow +x); defects: interior droplets "
+                     "with coordination != 6", fontsize=9)
+    else:
+        what = "fluid speed" if flow == "speed" else "streamlines (contours of psi)"
+        ax.set_title(f"{params_title(cfg)}\nt = {t:g}, {flow_title(cfg)}: {what}; defects: "
+                     "coordination != 6", fontsize=9)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8, ncol=4)
     return t
 
@@ -318,9 +461,24 @@ def _positions(d: Path) -> pl.DataFrame:
     return pl.read_parquet(d / "trajectory.parquet", columns=["t", "droplet", "x", "y"])
 
 
+def _check_flow(flow: str) -> None:
+    if flow not in FLOW_OVERLAYS:
+        raise ConfigError(f"flow: must be one of {', '.join(FLOW_OVERLAYS)}, got {flow!r}",
+                          "flow")
+
+
+def _snapshot_axes(fig: Figure, flow: str) -> Axes:
+    # room on the right for the speed colour bar
+    return fig.add_axes((0.07, 0.07, 0.82, 0.80) if flow == "speed" else
+                        (0.08, 0.07, 0.88, 0.80))
+
+
 def snapshot(run_dir: str | Path, t: float, *, droplet: int | None = 0,
-             out: str | Path | None = None) -> Path:
-    """Draw the snapshot nearest to time ``t`` to a PNG (default DIR/plots/snapshot_t{T}.png)."""
+             out: str | Path | None = None, flow: str = "none") -> Path:
+    """Draw the snapshot nearest to time ``t`` to a PNG (default DIR/plots/snapshot_t{T}.png,
+    DIR/plots/snapshot_t{T}_{flow}.png with a flow overlay; ``flow``: see
+    :func:`draw_snapshot`)."""
+    _check_flow(flow)
     d = Path(run_dir)
     cfg = load_config(d)
     if droplet is not None and not 0 <= droplet < cfg.n_droplets:
@@ -330,20 +488,24 @@ def snapshot(run_dir: str | Path, t: float, *, droplet: int | None = 0,
     row = int(np.argmin(np.abs(times - t)))
     w, h = snapshot_size(cfg)
     fig = _figure(w, h)
-    ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
-    tt = draw_snapshot(ax, _snapshot_table(d), cfg, row, _positions(d), droplet)
+    ax = _snapshot_axes(fig, flow)
+    tt = draw_snapshot(ax, _snapshot_table(d), cfg, row, _positions(d), droplet, flow)
     if out is None:
         (d / "plots").mkdir(exist_ok=True)
-        out = d / "plots" / f"snapshot_t{tt:g}.png"
+        tail = "" if flow == "none" else f"_{flow}"
+        out = d / "plots" / f"snapshot_t{tt:g}{tail}.png"
     return _save(fig, Path(out))
 
 
 def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
-          max_frames: int = 300, droplet: int | None = 0, gif: bool = False) -> Path:
+          max_frames: int = 300, droplet: int | None = 0, gif: bool = False,
+          flow: str = "none") -> Path:
     """Write the snapshots as an MP4 (imageio-ffmpeg), or a GIF when ``gif`` is set or no
-    ffmpeg is usable. At most ``max_frames`` frames (evenly strided)."""
+    ffmpeg is usable. At most ``max_frames`` frames (evenly strided); ``flow``: see
+    :func:`draw_snapshot` (the speed colour scale is fixed, 0 to 1.1 Pe)."""
     import imageio.v2 as iio
 
+    _check_flow(flow)
     d = Path(run_dir)
     cfg = load_config(d)
     times, _ = _snapshot_rows(d)
@@ -352,12 +514,12 @@ def movie(run_dir: str | Path, *, out: str | Path | None = None, fps: int = 10,
     table = _snapshot_table(d)
     w, h = snapshot_size(cfg)
     fig = _figure(w, h)
-    ax = fig.add_axes((0.08, 0.07, 0.88, 0.80))
+    ax = _snapshot_axes(fig, flow)
 
     def frames():
         for r in rows:
             ax.clear()
-            draw_snapshot(ax, table, cfg, int(r), pos, droplet)
+            draw_snapshot(ax, table, cfg, int(r), pos, droplet, flow)
             fig.canvas.draw()
             yield np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 

@@ -7,7 +7,8 @@ Layout of a run directory::
     DIR/trajectory.parquet     one row per droplet per sample
     DIR/profiles.parquet       momentum and density profiles per sample (for P(y))
     DIR/overlap.parquet        overlap profiles (if overlap_every > 0)
-    DIR/snapshots.parquet      compact field snapshots (if snapshot_every > 0)
+    DIR/snapshots.parquet      compact field snapshots (if snapshot_every > 0; with the
+                               streamfunction psi under flow = "stokes")
     DIR/checkpoint.bin         latest checkpoint (if checkpoint_every > 0)
     DIR/dt_selection.json      the pilot that chose dt (if target_error is set)
     DIR/parts/                 parts written while the run goes on (each a valid Parquet file);

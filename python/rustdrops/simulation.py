@@ -55,6 +55,12 @@ class Simulation:
         return self._e.threads
 
     @property
+    def flow_seconds(self) -> float:
+        """Wall seconds spent solving the flow (the FlowSolve phase: force gather, transforms,
+        solves) since this simulation was built; 0 under ``flow = "imposed"``."""
+        return self._e.flow_seconds
+
+    @property
     def box_shape(self) -> tuple[int, int]:
         """(rows, columns) of every droplet's subdomain."""
         return self._e.box_shape

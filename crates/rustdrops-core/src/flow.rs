@@ -28,8 +28,21 @@ use crate::subdomain::{Edge, Geom, Subdomain};
 pub enum FlowView<'a> {
     /// u = (v[y], 0) on global row y (the site rows y + 1/2), v of length L.
     Rows(&'a [f64]),
-    /// Face velocities on the global grid (positions in the module docs).
-    Faces { ux: &'a [f64], uy: &'a [f64] },
+    /// Face velocities on the global grid (positions in the module docs); `version` names
+    /// this velocity field (a fresh number, [`new_version`], whenever its values change), so
+    /// that a box's cut window can be kept between steps.
+    Faces {
+        ux: &'a [f64],
+        uy: &'a [f64],
+        version: u64,
+    },
+}
+
+/// A process-wide fresh name for a velocity field's values.
+pub fn new_version() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static NEXT: AtomicU64 = AtomicU64::new(1);
+    NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
 /// A velocity field on the grid of this module, with its streamfunction where there is one.
@@ -69,6 +82,23 @@ pub trait FlowProvider: Send + Sync {
     /// Whether each step needs a global solve from the droplets' state before the boxes move.
     fn needs_solve(&self) -> bool {
         false
+    }
+    /// What a checkpoint must keep of the provider for a resumed run to continue bit for bit
+    /// (e.g. a flow solved every few steps, between solves); empty for a stateless flow.
+    fn state_bytes(&self) -> Vec<u8> {
+        Vec::new()
+    }
+    /// Restore what [`FlowProvider::state_bytes`] wrote.
+    fn load_state(&mut self, data: &[u8]) -> Result<()> {
+        if data.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::Checkpoint(format!(
+                "the checkpoint has a flow state ({} bytes) that flow = \"{}\" does not take",
+                data.len(),
+                self.name()
+            )))
+        }
     }
     /// The global solve (a serial phase of the step, after h is gathered). The boxes are
     /// writable for scratch use only: a box's ghosts and `mu` may be overwritten (the step
@@ -128,6 +158,7 @@ pub struct Prescribed {
     uy: Vec<f64>,
     zx: Vec<f64>,
     zy: Vec<f64>,
+    versions: (u64, u64),
 }
 
 impl Prescribed {
@@ -157,6 +188,7 @@ impl Prescribed {
             zy: vec![0.0; uy.len()],
             ux,
             uy,
+            versions: (new_version(), new_version()),
         })
     }
 }
@@ -170,11 +202,13 @@ impl FlowProvider for Prescribed {
             FlowView::Faces {
                 ux: &self.ux,
                 uy: &self.uy,
+                version: self.versions.0,
             }
         } else {
             FlowView::Faces {
                 ux: &self.zx,
                 uy: &self.zy,
+                version: self.versions.1,
             }
         }
     }
@@ -289,7 +323,12 @@ pub struct Stokes {
     nine: bool,
     g_on: f64,
     every: usize,
-    calls: usize,
+    /// Steps since the last solve (0: solve at the next step).
+    age: u64,
+    /// The drive (`on`) of the last solve: a change of drive re-solves at once.
+    solved_on: Option<bool>,
+    version: u64,
+    umax: f64,
     fx: Vec<f64>,
     fy: Vec<f64>,
     fxf: Vec<f64>,
@@ -332,12 +371,23 @@ impl Stokes {
             nine: p.laplacian == crate::params::Stencil::Nine,
             g_on: crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax()),
             every: p.flow_every.max(1),
-            calls: 0,
+            age: 0,
+            solved_on: None,
+            version: new_version(),
+            umax: 0.0,
             fx: vec![0.0; n],
             fy: vec![0.0; n],
             fxf: vec![0.0; n],
             fyf: vec![0.0; n + p.lx],
         })
+    }
+
+    fn speed_of_out(&self) -> f64 {
+        self.out
+            .ux
+            .iter()
+            .chain(&self.out.uy)
+            .fold(0.0, |m, v| m.max(v.abs()))
     }
 
     /// The body force G of the drive (zero while relaxing).
@@ -357,7 +407,7 @@ impl Stokes {
 
     /// Add -phi grad mu of box `b` into the site forces.
     #[inline(always)]
-    fn add_forces(&mut self, b: &mut Subdomain, geo: &Geom, h: &HRows) {
+    fn add_forces(&mut self, b: &mut Subdomain, geo: &Geom, h: &HRows, keep_mu: bool) {
         use crate::stencil::Rows;
         use crate::subdomain::{fill_ghosts, PAD};
         let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
@@ -369,6 +419,17 @@ impl Stokes {
         for r in 0..hh {
             let o = (r + PAD) * s + PAD;
             let out = &mut b.mu[o..][..w];
+            if b.alone {
+                // as the step computes it (no other box here: no overlap term), so that the
+                // step can reuse it bit for bit
+                let v = Rows::new(&b.phi, s, w, r);
+                if self.nine {
+                    crate::terms::mu_row::<true, false>(out, &v, &[], t);
+                } else {
+                    crate::terms::mu_row::<false, false>(out, &v, &[], t);
+                }
+                continue;
+            }
             for (c0, c1, hs) in win.segments(h.row(b.oy as usize + r), w) {
                 let v = Rows::seg(&b.phi, s, r, c0, c1 - c0);
                 if self.nine {
@@ -379,6 +440,8 @@ impl Stokes {
             }
         }
         fill_ghosts(&mut b.mu, geo, xe, ye);
+        // the Euler step of this same state reuses this mu instead of computing it again
+        b.mu_fresh = keep_mu;
         for r in 0..hh {
             let gy = b.oy as usize + r;
             let o = (r + PAD) * s + PAD;
@@ -398,13 +461,17 @@ impl Stokes {
     }
 
     /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`).
+    /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`);
+    /// `keep_mu`: the boxes' `mu` stays marked as the step's own (a solve of the stepping, not
+    /// a diagnostic).
     fn forces_to_faces(
         &mut self,
         boxes: &mut [&mut Subdomain],
         geo: &Geom,
         h: &HRows,
+        keep_mu: bool,
     ) -> Result<()> {
-        self.gather_forces(boxes, geo, h);
+        self.gather_forces(boxes, geo, h, keep_mu);
         let n = self.fx.len() as f64;
         let (mx, my) = (
             self.fx.iter().sum::<f64>() / n,
@@ -425,28 +492,46 @@ impl Stokes {
 
     /// The site forces of every mobile box (on the AVX2 build of the same code where the CPU
     /// has it: no FMA, the same bits).
-    fn gather_forces(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
+    fn gather_forces(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+        keep_mu: bool,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if crate::cpu::use_avx2() {
             // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
-            unsafe { self.gather_forces_avx2(boxes, geo, h) };
+            unsafe { self.gather_forces_avx2(boxes, geo, h, keep_mu) };
             return;
         }
-        self.gather_forces_any(boxes, geo, h);
+        self.gather_forces_any(boxes, geo, h, keep_mu);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn gather_forces_avx2(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
-        self.gather_forces_any(boxes, geo, h);
+    unsafe fn gather_forces_avx2(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+        keep_mu: bool,
+    ) {
+        self.gather_forces_any(boxes, geo, h, keep_mu);
     }
 
     #[inline(always)]
-    fn gather_forces_any(&mut self, boxes: &mut [&mut Subdomain], geo: &Geom, h: &HRows) {
+    fn gather_forces_any(
+        &mut self,
+        boxes: &mut [&mut Subdomain],
+        geo: &Geom,
+        h: &HRows,
+        keep_mu: bool,
+    ) {
         self.fx.fill(0.0);
         self.fy.fill(0.0);
         for b in boxes.iter_mut().filter(|b| !b.frozen) {
-            self.add_forces(b, geo, h);
+            self.add_forces(b, geo, h, keep_mu);
         }
     }
 }
@@ -459,17 +544,64 @@ impl FlowProvider for Stokes {
         FlowView::Faces {
             ux: &self.out.ux,
             uy: &self.out.uy,
+            version: self.version,
         }
     }
     fn max_speed(&self, _on: bool) -> f64 {
-        self.out
-            .ux
-            .iter()
-            .chain(&self.out.uy)
-            .fold(0.0, |m, v| m.max(v.abs()))
+        self.umax
     }
     fn set_params(&mut self, p: &Params) -> Result<()> {
-        self.g_on = crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax());
+        let g = crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax());
+        if g != self.g_on {
+            // a new drive is solved at the next step, whatever flow_every says
+            self.g_on = g;
+            self.solved_on = None;
+        }
+        Ok(())
+    }
+    fn state_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(16 + 8 * (self.out.ux.len() + 2 * self.out.uy.len()));
+        out.extend_from_slice(&self.age.to_le_bytes());
+        out.push(match self.solved_on {
+            None => 0,
+            Some(false) => 1,
+            Some(true) => 2,
+        });
+        for v in self.out.ux.iter().chain(&self.out.uy).chain(&self.out.psi) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+    fn load_state(&mut self, data: &[u8]) -> Result<()> {
+        let (nx, ny, np) = (self.out.ux.len(), self.out.uy.len(), self.out.psi.len());
+        if data.len() != 9 + 8 * (nx + ny + np) {
+            return Err(Error::Checkpoint(format!(
+                "the stokes flow state has {} bytes, this channel needs {}",
+                data.len(),
+                9 + 8 * (nx + ny + np)
+            )));
+        }
+        self.age = u64::from_le_bytes(data[..8].try_into().unwrap());
+        self.solved_on = match data[8] {
+            0 => None,
+            1 => Some(false),
+            2 => Some(true),
+            t => return Err(Error::Checkpoint(format!("bad stokes drive tag {t}"))),
+        };
+        let vals = data[9..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
+        let (ux, rest) = (&mut self.out.ux, &mut self.out.uy);
+        for (d, v) in ux
+            .iter_mut()
+            .chain(rest.iter_mut())
+            .chain(self.out.psi.iter_mut())
+            .zip(vals)
+        {
+            *d = v;
+        }
+        self.version = new_version();
+        self.umax = self.speed_of_out();
         Ok(())
     }
     fn needs_solve(&self) -> bool {
@@ -486,7 +618,7 @@ impl FlowProvider for Stokes {
         on: bool,
     ) -> Result<Option<FaceFlow>> {
         let mut out = self.solver.new_flow();
-        self.forces_to_faces(boxes, geo, h)?;
+        self.forces_to_faces(boxes, geo, h, false)?;
         let g = if on { self.g_on } else { 0.0 };
         self.solver.solve(&self.fxf, &self.fyf, g, &mut out)?;
         Ok(Some(FaceFlow {
@@ -502,13 +634,20 @@ impl FlowProvider for Stokes {
         h: &HRows,
         on: bool,
     ) -> Result<()> {
-        self.calls += 1;
-        if (self.calls - 1) % self.every != 0 {
+        // solved at the first step, every `flow_every` steps, and at once when the drive
+        // changes (relaxation to drive, a new Pe); the schedule is part of the checkpoint
+        if self.solved_on == Some(on) && self.age < self.every as u64 {
+            self.age += 1;
             return Ok(());
         }
-        self.forces_to_faces(boxes, geo, h)?;
+        self.forces_to_faces(boxes, geo, h, true)?;
         let g = if on { self.g_on } else { 0.0 };
-        self.solver.solve(&self.fxf, &self.fyf, g, &mut self.out)
+        self.solver.solve(&self.fxf, &self.fyf, g, &mut self.out)?;
+        self.solved_on = Some(on);
+        self.age = 1;
+        self.version = new_version();
+        self.umax = self.speed_of_out();
+        Ok(())
     }
 }
 

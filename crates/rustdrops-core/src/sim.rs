@@ -124,6 +124,9 @@ pub struct Simulation {
     /// box origins for which the `alone` flags were last computed (they change only when a box
     /// moves; comparing N pairs is much cheaper than the sorted sweep)
     alone_at: Vec<(i64, i64)>,
+    /// Wall seconds spent in the FlowSolve phase since construction (not in checkpoints): what
+    /// `rustdrops bench` reports as the flow part of a step.
+    flow_seconds: f64,
 }
 
 /// Periodic distance in x, plain in y.
@@ -434,7 +437,14 @@ impl Simulation {
             pool,
             threads,
             alone_at: Vec::new(),
+            flow_seconds: 0.0,
         })
+    }
+
+    /// Wall seconds spent in the FlowSolve phase (force gather, transforms, solves) since
+    /// construction; zero for a flow that needs no solve.
+    pub fn flow_seconds(&self) -> f64 {
+        self.flow_seconds
     }
 
     pub fn n(&self) -> usize {
@@ -514,9 +524,19 @@ impl Simulation {
                 (0..l * lx).map(|k| v[k / lx]).collect(),
                 vec![0.0; (l + 1) * lx],
             ),
-            FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
+            FlowView::Faces { ux, uy, .. } => (ux.to_vec(), uy.to_vec()),
         };
-        Ok(crate::flow::FaceFlow { ux, uy, psi: None })
+        let mut psi = vec![0.0; (l + 1) * lx];
+        for j in 0..l {
+            for i in 0..lx {
+                psi[(j + 1) * lx + i] = psi[j * lx + i] + ux[j * lx + i];
+            }
+        }
+        Ok(crate::flow::FaceFlow {
+            ux,
+            uy,
+            psi: Some(psi),
+        })
     }
 
     /// Refresh the `alone` flags if any box moved since they were computed.
@@ -591,10 +611,13 @@ impl Simulation {
                 match ph {
                     Phase::GatherH => self.gather_h_alone(),
                     Phase::FlowSolve => {
+                        let t0 = std::time::Instant::now();
                         let bands = [self.h.as_slice()];
                         let h = HRows::new(&bands, geo.l, geo.lx);
                         let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
-                        self.flow.solve(&mut refs, &geo, &h, on)?;
+                        let solved = self.flow.solve(&mut refs, &geo, &h, on);
+                        self.flow_seconds += t0.elapsed().as_secs_f64();
+                        solved?;
                         let step = self.step;
                         courant_check(self.flow.as_ref(), &self.params, on, self.time(), step)?;
                     }
@@ -677,8 +700,10 @@ impl Simulation {
         let phases = phases.to_vec();
         let read_h = || -> Vec<_> { hbands.iter().map(|b| b.0.read().unwrap()).collect() };
         // a serial phase, on the worker that completed the phase before it
+        let flow_nanos = AtomicU64::new(0);
         let serial = |ph: Phase, s: u64, counter: u64| match ph {
             Phase::FlowSolve => {
+                let t0 = std::time::Instant::now();
                 let hg = read_h();
                 let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
                 let h = HRows::new(&hs, H_BAND_ROWS, lx);
@@ -689,6 +714,7 @@ impl Simulation {
                 let checked = fl.solve(&mut refs, &geo, &h, on).and_then(|_| {
                     courant_check(fl.as_ref(), params, on, step as f64 * params.dt, step)
                 });
+                flow_nanos.fetch_add(t0.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 if let Err(e) = checked {
                     fail(s, e);
                 }
@@ -819,6 +845,7 @@ impl Simulation {
             .map(|c| c.0.into_inner().unwrap())
             .collect();
         self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
+        self.flow_seconds += flow_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
         let done = done.load(Ordering::Relaxed);
         if on {
             self.step = base + done;
@@ -1028,16 +1055,20 @@ impl Simulation {
     /// Full state as bytes (fields, box positions, clocks) for checkpoints.
     pub fn to_bytes(&self) -> Vec<u8> {
         let geo = self.geom;
-        let mut out = crate::checkpoint::encode_header(
-            &self.params,
-            &[
-                ("n", self.n() as u64),
-                ("box_w", geo.w as u64),
-                ("box_h", geo.h as u64),
-                ("step", self.step),
-                ("relax_steps", self.relax_steps),
-            ],
-        );
+        // the flow provider's own state (a flow solved every few steps, between its solves)
+        // follows the boxes; its length is a run field, absent in older files
+        let flow_state = self.flow.state_bytes();
+        let mut run = vec![
+            ("n", self.n() as u64),
+            ("box_w", geo.w as u64),
+            ("box_h", geo.h as u64),
+            ("step", self.step),
+            ("relax_steps", self.relax_steps),
+        ];
+        if !flow_state.is_empty() {
+            run.push(("flow_state", flow_state.len() as u64));
+        }
+        let mut out = crate::checkpoint::encode_header(&self.params, &run);
         out.reserve(self.n() * (17 + 8 * geo.w * geo.h));
         for b in &self.boxes {
             out.extend_from_slice(&b.ox.to_le_bytes());
@@ -1047,6 +1078,7 @@ impl Simulation {
                 out.extend_from_slice(&v.to_le_bytes());
             }
         }
+        out.extend_from_slice(&flow_state);
         out
     }
 
@@ -1099,9 +1131,89 @@ impl Simulation {
                 .collect();
             b.set_interior(&geo, &vals);
         }
+        let flow_len = hdr.run_field("flow_state").unwrap_or(0) as usize;
+        let flow_state = take(flow_len)?;
+        if strict {
+            self.flow.load_state(flow_state)?;
+        }
         self.boxes = boxes;
         self.step = step;
         self.relax_steps = relax;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dense_stokes(flow_every: usize) -> Simulation {
+        let mut p = Params::table_s1(64);
+        p.pe = 20.0;
+        p.flow = crate::params::FlowModel::Stokes;
+        p.eta = 50.0;
+        p.flow_every = flow_every;
+        let init = InitSpec {
+            centers: vec![],
+            packing_fraction: 0.67,
+            seed: 3,
+            frozen: vec![],
+        };
+        let mut s = Simulation::new(p, &init, 1).unwrap();
+        s.relax(20.0).unwrap();
+        s.advance_n(30).unwrap();
+        s
+    }
+
+    /// The mu a flow solve leaves in a box for the step to reuse is exactly the mu the step
+    /// would compute itself: one step with the reuse equals, bit for bit, one step without.
+    #[test]
+    fn the_solves_mu_is_the_steps_own() {
+        let mut s = dense_stokes(1);
+        let geo = s.geom;
+        s.refresh_alone();
+        s.gather_h_alone();
+        let bands = [s.h.as_slice()];
+        let h = HRows::new(&bands, geo.l, geo.lx);
+        let mut refs: Vec<&mut Subdomain> = s.boxes.iter_mut().collect();
+        s.flow.solve(&mut refs, &geo, &h, true).unwrap();
+        let view = s.flow.view(true);
+        let (mut fresh, mut alone) = (0, 0);
+        for b in s.boxes.iter_mut() {
+            let mut c = b.clone();
+            c.mu_fresh = false;
+            fresh += b.mu_fresh as usize;
+            alone += b.alone as usize;
+            integrate::advance(b, &geo, &s.coeffs, &view, &h);
+            integrate::advance(&mut c, &geo, &s.coeffs, &view, &h);
+            assert!(b.interior(&geo) == c.interior(&geo), "reused mu differs");
+            assert!(!b.mu_fresh);
+        }
+        assert_eq!(fresh, s.boxes.len());
+        assert!(
+            alone < s.boxes.len(),
+            "the scene must have overlapping boxes"
+        );
+    }
+
+    /// A box's kept face window is the window of its key (its position and the flow now).
+    #[test]
+    fn kept_face_windows_are_those_of_the_flow_now() {
+        let mut s = dense_stokes(4);
+        s.advance_n(3).unwrap();
+        let geo = s.geom;
+        let FlowView::Faces { ux, uy, version } = s.flow.view(true) else {
+            panic!("stokes has face velocities")
+        };
+        let mut kept = 0;
+        for b in &s.boxes {
+            if b.faces_key == Some((b.ox, b.oy, version)) {
+                let mut w = Vec::new();
+                crate::flow::face_window(&mut w, b, &geo, ux, uy);
+                assert!(w == b.faces);
+                kept += 1;
+            }
+        }
+        assert!(kept > 0);
     }
 }

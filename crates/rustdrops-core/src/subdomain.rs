@@ -200,6 +200,12 @@ pub struct Subdomain {
     pub(crate) scratch: Vec<f64>,
     /// The box's face velocities under a general flow (`flow::face_window`; empty until used).
     pub(crate) faces: Vec<f64>,
+    /// What `faces` was cut for: (ox, oy, flow version); the window is a function of these
+    /// alone, so a box that did not move under a flow that was not re-solved keeps it.
+    pub(crate) faces_key: Option<(i64, i64, u64)>,
+    /// `mu` (ghosts filled) is the chemical potential of the field now, with the h of this
+    /// step: computed by a flow solve that needed it for the force, so the step reuses it.
+    pub(crate) mu_fresh: bool,
 }
 
 impl Subdomain {
@@ -215,6 +221,8 @@ impl Subdomain {
             alone: false,
             scratch: Vec::new(),
             faces: Vec::new(),
+            faces_key: None,
+            mu_fresh: false,
         }
     }
 

@@ -290,7 +290,7 @@ fn frozen_droplets_are_obstacles_of_the_stokes_flow() {
     }
     let uc = p.vmax();
     let (ux, uy) = match sim.flow().view(true) {
-        rustdrops_core::flow::FlowView::Faces { ux, uy } => (ux.to_vec(), uy.to_vec()),
+        rustdrops_core::flow::FlowView::Faces { ux, uy, .. } => (ux.to_vec(), uy.to_vec()),
         _ => panic!("stokes gives faces"),
     };
     let lx = p.lx;
@@ -323,5 +323,38 @@ fn frozen_droplets_are_obstacles_of_the_stokes_flow() {
     assert!(
         through.abs() < 1e-3 * q,
         "{through} of {q} through the obstacle"
+    );
+}
+
+/// flow_every > 1: a checkpoint between two solves resumes bit for bit (the flow between
+/// solves is in the checkpoint), on 1 and 2 threads; the schedule is not a no-op.
+#[test]
+fn stokes_flow_every_resumes_between_solves() {
+    let mut p = Params::table_s1(64);
+    p.pe = 20.0;
+    let mut p = stokes(p, 50.0);
+    p.flow_every = 3;
+    let mut a = Simulation::new(p.clone(), &dense(7), 1).unwrap();
+    a.relax(20.0).unwrap();
+    a.advance_n(7).unwrap();
+    let mid = a.to_bytes();
+    a.advance_n(20).unwrap();
+    for threads in [1, 2] {
+        let mut b = Simulation::new(p.clone(), &dense(7), threads).unwrap();
+        b.load_bytes(&mid).unwrap();
+        b.advance_n(20).unwrap();
+        assert!(
+            a.to_bytes() == b.to_bytes(),
+            "resume on {threads} threads differs"
+        );
+    }
+    let mut q = p.clone();
+    q.flow_every = 1;
+    let mut c = Simulation::new(q, &dense(7), 1).unwrap();
+    c.relax(20.0).unwrap();
+    c.advance_n(27).unwrap();
+    assert!(
+        c.observe()[0].x != a.observe()[0].x,
+        "flow_every changed nothing"
     );
 }

@@ -370,6 +370,12 @@ impl Engine {
     fn threads(&self) -> usize {
         self.sim.threads()
     }
+    /// Wall seconds of the FlowSolve phase (force gather, transforms, solves) since the
+    /// engine was built; 0 under a flow that needs no solve.
+    #[getter]
+    fn flow_seconds(&self) -> f64 {
+        self.sim.flow_seconds()
+    }
     #[getter]
     fn box_shape(&self) -> (usize, usize) {
         (self.sim.geom.h, self.sim.geom.w)

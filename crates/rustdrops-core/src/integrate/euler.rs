@@ -124,6 +124,10 @@ pub(crate) fn step<const NINE: bool, A: BoxAdv>(
     let ye = geo.y_edges(b.oy);
     fill_ghosts(&mut b.phi, geo, xe, ye);
     match k.dynamics {
+        Dynamics::CahnHilliard if b.mu_fresh => {
+            // mu of this state and this h, ghosts filled, by the flow solve's force gather
+            update_ch::<NINE, A>(b, geo, k, adv);
+        }
         Dynamics::CahnHilliard => {
             if b.alone {
                 chem_pot::<NINE, false, false, A>(b, geo, k, adv, hg);

@@ -158,11 +158,16 @@ pub(crate) fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, flow: &Flow
                 Advection::Central4 => with_adv(b, geo, k, UniformBox::<true> { v, closed }, h),
             }
         }
-        FlowView::Faces { ux, uy } => {
+        FlowView::Faces { ux, uy, version } => {
             // the window lives in the box between steps (no allocation); taken out so that the
-            // kernels can borrow the box mutably beside it
+            // kernels can borrow the box mutably beside it; cut again only when the box moved
+            // or the flow changed
             let mut win = std::mem::take(&mut b.faces);
-            face_window(&mut win, b, geo, ux, uy);
+            let key = Some((b.ox, b.oy, version));
+            if b.faces_key != key {
+                face_window(&mut win, b, geo, ux, uy);
+                b.faces_key = key;
+            }
             let (wx, wy) = win.split_at(geo.h * (geo.w + 1));
             let fb = FacesBox {
                 ux: wx,
@@ -173,6 +178,7 @@ pub(crate) fn advance_any(b: &mut Subdomain, geo: &Geom, k: &Coeffs, flow: &Flow
             b.faces = win;
         }
     }
+    b.mu_fresh = false;
 }
 
 #[inline(always)]
