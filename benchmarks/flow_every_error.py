@@ -1,6 +1,8 @@
 """The error and the cost of solving the Stokes flow every `flow_every` steps (issue 11).
 
     python benchmarks/flow_every_error.py > benchmarks/results/flow_every_error.txt
+    python benchmarks/flow_every_error.py wall >> benchmarks/results/flow_every_error.txt
+    python benchmarks/flow_every_error.py firstlook >> benchmarks/results/flow_every_error.txt
 
 The dense default scene (L = 128, packing 0.67, d = 0.5, default eta = 680, Table S1 dt) is
 relaxed once under flow = "stokes" (flow_every = 1); from that state each flow_every in
@@ -14,6 +16,11 @@ the same state. Against flow_every = 1 it reports
 * the relative mass change of every droplet, and seconds per step (same process, same
   machine; the wall times are noisy while other work runs, the instruction counts in
   docs/hydrodynamics.md are not).
+
+`wall`: the hard case of a fast capillary flow, one droplet 12 sites from a wall at a small
+viscosity (benchmarks/wall_droplet.py: L = 64, d = 2, eta = 3.4, Ca = 0.1 at Pe d = 50; and
+Pe = 0 at eta = 6.8, where the capillary flow alone moves it), 2000 time units after a
+1000-unit relaxation, each flow_every against flow_every = 1.
 """
 
 from __future__ import annotations
@@ -67,15 +74,69 @@ def dpos(a: np.ndarray, b: np.ndarray, lx: float) -> float:
     return float(np.hypot(dx, a[1] - b[1]).max())
 
 
+def wall() -> None:
+    import math
+
+    print("\nOne droplet near a wall (L = 64, d = 2, R = 8, centre 12 sites from the wall), "
+          "2000 time units after a 1000-unit relaxation, against flow_every = 1:")
+    print("| case | flow_every | dx | dy | axis ratio | |d(dx)| | |d(dy)| | |d(axis ratio)| |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, pe, eta in (("Pe d = 50, eta = 3.4", 25.0, 3.4), ("Pe = 0, eta = 6.8", 0.0, 6.8)):
+        ref = None
+        for fe in (1, 8, 32):
+            cfg = rustdrops.Config(L=64, d=2.0, Pe=pe, centers=[(32.0, 12.0)], t_relax=1000,
+                                   flow="stokes", eta=eta, flow_every=fe)
+            sim = rustdrops.Simulation(cfg)
+            sim.relax()
+            o0 = sim.observe().to_pylist()[0]
+            sim.advance(2000.0)
+            o = sim.observe().to_pylist()[0]
+            a, b, c = o["Ixx"], o["Ixy"], o["Iyy"]
+            disc = math.sqrt(max((a - c) ** 2 / 4 + b * b, 0.0))
+            ar = math.sqrt(((a + c) / 2 + disc) / ((a + c) / 2 - disc))
+            r = (o["x"] - o0["x"], o["y"] - o0["y"], ar)
+            ref = ref or r
+            print(f"| {name} | {fe} | {r[0]:.6f} | {r[1]:+.3e} | {r[2]:.6f} | "
+                  f"{abs(r[0] - ref[0]):.1e} | {abs(r[1] - ref[1]):.1e} | "
+                  f"{abs(r[2] - ref[2]):.1e} |", flush=True)
+
+
+def firstlook() -> None:
+    """The long run of benchmarks/stokes_dense_first_look.py at Pe = 6.4, both flow_every."""
+    import tempfile
+    from pathlib import Path
+
+    from rustdrops.observables import analyze
+
+    print("\nThe first-look run (Pe = 6.4: t_relax 5000, t_sim 20000, second half analysed):")
+    with tempfile.TemporaryDirectory() as tmp:
+        for fe in (1, 8):
+            cfg = rustdrops.Config(L=128, packing_fraction=0.67, d=0.5, Pe=6.4, t_relax=5000,
+                                   t_sim=20000, sample_every=100, flow="stokes", flow_every=fe,
+                                   overlap_every=0, snapshot_every=0)
+            rustdrops.run(cfg, Path(tmp) / f"fe{fe}")
+            r = analyze(Path(tmp) / f"fe{fe}", max_neighbour_frames=50)
+            print(f"flow_every = {fe}: V_par = {r['V_par']:.6f}, Q/Q0 = {r['Q_rel']:.6f}",
+                  flush=True)
+
+
 def main() -> None:
+    if sys.argv[1:] == ["wall"]:
+        wall()
+        return
+    if sys.argv[1:] == ["firstlook"]:
+        firstlook()
+        return
     fes = tuple(int(v) for v in sys.argv[1:]) or FE
+    # L_sub = 36 (the automatic box at Pe d = 12.8) for both Pe, so that one relaxed state
+    # serves every run
     base = rustdrops.Config(L=128, packing_fraction=0.67, d=0.5, Pe=6.4, flow="stokes",
-                            t_relax=2000, seed=1)
+                            t_relax=2000, seed=1, L_sub=36, flow_every=1)
     sim = rustdrops.Simulation(base)
     sim.relax()
     state = sim.state_bytes()
     print(f"L = 128, packing 0.67, d = 0.5, eta = {base.eta:g}, dt = {base.dt_:g}, "
-          f"N = {sim.n}, relaxed {base.t_relax:g} under stokes; T = {T:g} per run")
+          f"L_sub = 36, N = {sim.n}, relaxed {base.t_relax:g} under stokes; T = {T:g} per run")
     for pe in (6.4, 25.6):
         cfg = base.replace(Pe=pe)
         imp = rustdrops.Simulation(cfg.replace(flow="imposed"))

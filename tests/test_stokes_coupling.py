@@ -80,11 +80,15 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
     assert np.abs(uy - ry).max() < 1e-5 * scale
 
 
-def test_stokes_run_resumes_to_the_same_bytes(tmp_path) -> None:  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize("flow_every", [1, 3])
+def test_stokes_run_resumes_to_the_same_bytes(tmp_path, flow_every: int) -> None:  # type: ignore[no-untyped-def]
     import pyarrow.parquet as pq
 
+    # flow_every = 3 does not divide the 8 steps of a sample: checkpoints fall between solves
     cfg = rustdrops.Config(L=48, packing_fraction=0.4, t_relax=20, t_sim=40, sample_every=4,
-                           Pe=10.0, flow="stokes", eta=50.0, checkpoint_every=8, flush_every=2)
+                           Pe=10.0, flow="stokes", eta=50.0, checkpoint_every=8, flush_every=2,
+                           flow_every=flow_every)
+    assert round(cfg.sample_every / cfg.dt_) == 8
     rustdrops.run(cfg, tmp_path / "whole")
 
     def stop(done: int, total: int) -> None:

@@ -185,7 +185,7 @@ def run_bench(
                 engine_cpu_sups=sites / statistics.median(e_c),
                 ref_cpu_sups=sites / statistics.median(r_c),
                 repeats=repeats, engine_times=e_t, ref_times=r_t,
-                flow=cfg.flow, flow_every=cfg.flow_every, s_per_step=te / steps,
+                flow=cfg.flow, flow_every=cfg.flow_every_, s_per_step=te / steps,
             )
             if twin is not None:
                 # the medians of the per-repeat splits (each repeat's flow and rest together)

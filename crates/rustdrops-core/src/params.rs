@@ -270,6 +270,7 @@ impl Params {
             "dt" => Some(Value::Float(0.5)),
             "L_sub" => Some(Value::Int(32)),
             "mu_area" => Some(Value::Float(1.0)),
+            "flow_every" => Some(Value::Int(auto_flow_every(680.0) as i64)),
             _ => None,
         };
         Params::from_values(&get).expect("the schema's defaults are of the right kinds")
@@ -1145,13 +1146,13 @@ pub const SCHEMA: &[ParamSpec] = &[
         name: "flow_every",
         group: Group::Numerics,
         kind: Kind::Int,
-        default: Default::Int(1),
+        default: Default::Derived("auto_flow_every(eta) = clamp(floor(eta / 50), 1, 8): 8 at the default eta"),
         range: Range {
             lo: incl(1.0),
             hi: incl(1e6),
             note: "(steps)",
         },
-        doc: "solve the Stokes flow every this many steps",
+        doc: "solve the Stokes flow every this many steps (1: every step, the exact coupling)",
         engine: true,
     },
     ParamSpec {
@@ -1477,6 +1478,15 @@ pub fn deformation_growth(ped: f64) -> f64 {
 /// side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
 /// rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
 /// (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1).
+/// The default `flow_every`: the flow between solves lags the droplets by up to
+/// (flow_every - 1) steps, an error that scales like (flow_every - 1) / eta (the droplets' own
+/// flow is sigma / eta). Measured (benchmarks/flow_every_error.py, docs/hydrodynamics.md): at
+/// eta = 680 on the dense default scene, flow_every = 8 moves <V_par> by 1e-5 of itself; at
+/// eta = 3.4-6.8 near a wall it moves a capillary drift by 1-2 %, hence 1 below eta = 100.
+pub fn auto_flow_every(eta: f64) -> usize {
+    ((eta / 50.0).floor() as usize).clamp(1, 8)
+}
+
 pub fn auto_l_sub(r: f64, xi: f64, ped: f64) -> usize {
     let tail = 2.0 * r + 8.0 * xi;
     let sheared = 2.0 * (r + xi + r * deformation_growth(ped)) + 8.0;
@@ -1637,6 +1647,7 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
             "Lx" => Value::Int(l),
             "dt" => Value::Float(default_dt(d, dynamics, eps, xi, m, laplacian.lam_max())),
             "L_sub" => Value::Int(auto_l_sub(r, xi, pe * d) as i64),
+            "flow_every" => Value::Int(auto_flow_every(float("eta")) as i64),
             "mu_area" => Value::Float(2000.0 * (eps / d)),
             "overlap_every" | "snapshot_every" => Value::Int(every_default),
             _ => Value::None,
@@ -1715,6 +1726,7 @@ mod tests {
         assert_eq!(r.get("Lx"), &Value::Int(128));
         assert_eq!(r.get("dt"), &Value::Float(0.5));
         assert_eq!(r.get("L_sub"), &Value::Int(32));
+        assert_eq!(r.get("flow_every"), &Value::Int(8));
         assert_eq!(r.get("overlap_every"), &Value::Int(1000));
         assert_eq!(r.get("target_error"), &Value::None);
         assert_eq!(r.n_droplets, 55);
@@ -1832,6 +1844,15 @@ mod tests {
         assert_eq!(bound_text(9223372036854775808.0), "2**63");
         assert_eq!(bound_text(65536.0), "65536");
         assert_eq!(bound_text(0.91), "0.91");
+    }
+
+    #[test]
+    fn auto_flow_every_follows_eta() {
+        assert_eq!(auto_flow_every(680.0), 8);
+        assert_eq!(auto_flow_every(200.0), 4);
+        assert_eq!(auto_flow_every(99.0), 1);
+        assert_eq!(auto_flow_every(3.4), 1);
+        assert_eq!(auto_flow_every(1e9), 8);
     }
 
     #[test]
