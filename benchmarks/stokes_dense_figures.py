@@ -58,13 +58,14 @@ def main() -> None:
                     ax.plot(np.r_[0, np.arange(L) + 0.5, L], np.r_[0, u0, 0], ":", color="k",
                             lw=0.8, label="fluid, imposed (Poiseuille)")
                 ca = rustdrops.Simulation(cfg).derived()["Ca"]
-                print(f"| {pe:g} | {pe * 0.5:g} | {flow} | {cfg.flow_every_} | "
+                fe = cfg.flow_every_ if flow == "stokes" else "-"
+                print(f"| {pe:g} | {pe * 0.5:g} | {flow} | {fe} | "
                       f"{r['V_par']:.4g} | {r['Q_rel']:.4f} | {uf[len(uf) // 2]:.4f} |",
                       flush=True)
             ax.set_title(f"Pe = {pe:g} (Pe d = {pe * 0.5:g}, Ca = {ca:.2f})")
             ax.set_xlabel("y [sites]")
             ax.set_xlim(0, 128)
-            ax.set_ylim(0, 1.05)
+            ax.set_ylim(bottom=0)
         axes[0].set_ylabel(r"$\langle u_x\rangle(y)$ / (Pe V)")
         axes[0].legend(fontsize=7, loc="lower center")
     fig.savefig(FIG / "stokes_dense_profiles.png", dpi=90)
