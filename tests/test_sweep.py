@@ -3,6 +3,7 @@ finite-size-scaling fit."""
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
@@ -27,12 +28,17 @@ from rustdrops.phase import (
 )
 from rustdrops.run import run
 from rustdrops.sweep import (
+    StepCost,
     SweepSpec,
+    cost_key,
     dry_run,
     expand,
     format_value,
     harmonise,
     load_results,
+    measure_cost,
+    measure_costs,
+    pack_longest_first,
     point_state,
     run_sweep,
     site_updates,
@@ -202,9 +208,111 @@ def test_cli_sweep_dry_run_and_errors(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 0
     o = capsys.readouterr().out
     assert "Pe=1.0" in o and "site-updates" in o and "2 to run" in o
+    # measured for real: one class (Pe does not change the cost), said in the summary
+    assert "estimated from a short measured rate of each point's own numerics (1 class " \
+        "measured" in o
     f.write_text("[grid]\nPee = [1.0]\n")
     assert main(["sweep", str(f), "--out", str(tmp_path / "o"), "--dry-run"]) == 2
     assert "error: grid.Pee: unknown config key" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------- dry-run cost
+def _fake_cost(s_per_step: float) -> StepCost:
+    return StepCost(s_per_step=s_per_step, s_per_relax_step=s_per_step / 2, s_per_sample=1e-3,
+                    s_per_heavy_sample=5e-3, site_rate=1.0 / s_per_step, steps_timed=100,
+                    seconds=0.01)
+
+
+def test_dry_run_estimates_each_point_from_its_own_class(tmp_path: Path) -> None:
+    # d = 0.1 (dt 0.25) and d = 1 (dt 1): two classes; Pe and seed change nothing per step
+    base = {**TINY, "snapshot_every": 50, "overlap_every": 0}
+    spec = SweepSpec.from_dict({"base": base, "grid": {"seed": [0, 1]},
+                                "points": [{"d": [0.1, 1.0], "Pe": [1.0, 2.0]}]})
+    rates = {0.25: 2e-3, 1.0: 5e-3}  # seconds per step, known
+    calls: list[Config] = []
+
+    def fake(cfg: Config) -> StepCost:
+        calls.append(cfg)
+        assert cfg.threads == 1  # as a sweep worker runs it
+        return _fake_cost(rates[cfg.dt_])
+
+    logs: list[str] = []
+    res = dry_run(spec, tmp_path / "o", workers=3, log=logs.append, measure=fake)
+    assert len(calls) == 2 and len(res["classes"]) == 2
+    assert sorted(c["points"] for c in res["classes"]) == [4, 4]
+    for p in expand(spec):
+        dt = p.config.dt_
+        s = rates[dt]
+        # 50 relax steps at half the cost, t_sim + 1 with the flow on, 21 samples of which 5
+        # (every 50 time units from t = 0) take a snapshot
+        want = (50 / dt) * s / 2 + (201 / dt) * s + 21 * 1e-3 + 5 * 5e-3
+        assert res["estimates"][p.relpath] == pytest.approx(want)
+        assert res["classes"][res["class_of"][p.relpath]]["s_per_step"] == s
+        line = next(x for x in logs if x.strip().startswith(p.relpath))
+        assert f"est {want:.3g} s" in line and f"{s:.3g} s/step" in line
+    est = sorted(res["estimates"].values(), reverse=True)
+    assert est[0] != est[-1]  # the two classes differ
+    assert res["core_seconds"] == pytest.approx(sum(est))
+    # longest first onto 3 workers: the four d = 0.1 points (1.9 s each) and the four
+    # d = 1 points (1.2 s each): loads 1.9 + 1.9, 1.9 + 1.2 + 1.2 twice (in some order)
+    assert res["wall_seconds"] == pytest.approx(est[0] + est[4] + est[6])
+    assert res["wall_seconds"] > res["core_seconds"] / 3
+    assert "each point's own numerics (2 classes measured" in logs[-1]
+    assert "on 3 worker(s)" in logs[-1]
+    # a point resumed from its checkpoint costs what is left of it
+    p = expand(spec)[0]
+    d = tmp_path / "o" / p.relpath
+    d.mkdir(parents=True)
+    head = json.dumps({"samples_done": 10, "part": 0, "t": 100.0}).encode()
+    (d / "checkpoint.bin").write_bytes(len(head).to_bytes(8, "little") + head + b"state")
+    again = dry_run(spec, tmp_path / "o", workers=3, log=lambda s: None, measure=fake)
+    s = rates[p.config.dt_]
+    left = (101 / p.config.dt_) * s + 11 * 1e-3 + 3 * 5e-3
+    assert again["estimates"][p.relpath] == pytest.approx(left)
+    # a given rate is used for every point, as before, and said so; nothing is measured
+    calls.clear()
+    glob = dry_run(spec, tmp_path / "g", workers=2, rate=1e8, log=logs.append, measure=fake)
+    assert not calls and glob["classes"] == [] and glob["rate"] == 1e8
+    for q in expand(spec):
+        assert glob["estimates"][q.relpath] == pytest.approx(site_updates(q.config) / 1e8)
+    assert "given rate" in logs[-1] and "own numerics" not in logs[-1]
+
+
+def test_cost_key_groups_what_costs_the_same() -> None:
+    c = Config(**TINY, d=0.5, Pe=1.0, threads=1)
+    same = [c.replace(Pe=2.0), c.replace(seed=3), c.replace(t_sim=400, t_relax=10),
+            c.replace(eps=0.04, M=0.2)]  # dt stays 0.5
+    assert all(cost_key(x) == cost_key(c) for x in same)
+    other = [c.replace(d=0.1),                      # dt 0.25
+             c.replace(flow="stokes"),              # the solve
+             c.replace(Pe=12.8 / 0.5),              # a larger box at Pe d = 12.8
+             c.replace(integrator="imex"), c.replace(laplacian="9pt"), c.replace(L=64),
+             c.replace(threads=2)]
+    assert {cost_key(x) for x in other} | {cost_key(c)} == {cost_key(x) for x in [c, *other]}
+    assert all(cost_key(x) != cost_key(c) for x in other)
+    assert len({cost_key(x) for x in other}) == len(other)
+
+
+def test_pack_longest_first() -> None:
+    loads = pack_longest_first([1.0, 10.0, 1.0], 2)
+    assert sorted(loads) == [2.0, 10.0]  # total / 2 = 6 would hide the long point
+    loads = pack_longest_first([5.0, 4.0, 3.0, 3.0, 3.0], 2)
+    assert sum(loads) == 18.0 and max(loads) == 10.0  # LPT (optimum 9, bound 4/3)
+    assert pack_longest_first([], 3) == [0.0, 0.0, 0.0]
+
+
+def test_measure_cost_on_a_tiny_scene() -> None:
+    cfg = Config(**TINY, threads=1)
+    c = measure_cost(cfg, seconds=0.1)
+    assert 0 < c.s_per_step < 0.1 and math.isfinite(c.site_rate) and c.site_rate > 0
+    assert c.site_rate == pytest.approx(cfg.n_droplets * cfg.L_sub_**2 / c.s_per_step)
+    assert c.s_per_relax_step > 0 and c.s_per_sample >= 0 and c.s_per_heavy_sample >= 0
+    assert c.steps_timed >= 3 * 16 and 0 < c.seconds < 30
+    assert c.point_seconds(cfg) > (TINY["t_sim"] / cfg.dt_) * c.s_per_step
+    # interleaved over two classes (the dry-run's default): one cost each, in order
+    both = measure_costs([cfg, cfg.replace(d=1.0)], seconds=0.1)
+    assert len(both) == 2 and all(b.s_per_step > 0 and b.steps_timed > 0 for b in both)
+    assert both[0].steps_timed % (5 * 2) == 0  # five chunks of whole time units (dt 0.5)
 
 
 # ---------------------------------------------------------------------------- boundaries

@@ -26,8 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("sweep", type=Path, help="sweep definition (TOML)")
     p.add_argument("--out", required=True, type=Path, help="sweep directory")
     p.add_argument("--dry-run", action="store_true",
-                   help="list the points, their state and an estimated cost (site-updates = "
-                   "droplets x L_sub^2 x steps, at a rate measured here); run nothing")
+                   help="list the points, their state and estimated wall time, from a short "
+                   "measured rate of each point's own numerics (points grouped into classes of "
+                   "equal cost per step: dt, box, droplets, stencil, integrator, flow; each "
+                   "class timed once on one thread, about 0.6 s) and the wall time on --workers "
+                   "(longest points first); run nothing")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="join a running Dask scheduler (e.g. tcp://host:8786) instead of "
                    "starting a local cluster")

@@ -45,13 +45,15 @@ it). ``OUT/sweep_status.parquet`` lists every point's status, time and error.
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import os
+import statistics
 import time
 import tomllib
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -329,6 +331,241 @@ def measure_rate(cfg: Config, seconds: float = 0.5) -> float:
         n *= 2
 
 
+def _run_dt(cfg: Config) -> float:
+    """The step a point runs with; under ``target_error`` (chosen at run time, after the
+    relaxation) the default step of its numerics, which the estimate then assumes."""
+    return float(cfg.replace(target_error=None).dt_) if cfg.target_error is not None \
+        else float(cfg.dt_)
+
+
+def cost_key(cfg: Config) -> tuple[tuple[str, Any], ...]:
+    """What sets a point's cost per step and per sample: its config with the keys that do not
+    change it removed or replaced by what they resolve to. Two points with the same key cost
+    the same per step (and per sample) and are measured once.
+
+    Removed: ``Pe`` (it enters only through the box side ``L_sub``, kept resolved; the stokes
+    solve costs the same at any Pe), ``seed``, ``d``, ``eps``, ``M`` (only through dt, kept
+    resolved; under ``target_error`` the default dt, see :func:`_run_dt`), ``eta`` and
+    ``mu_area`` (values, not methods), ``t_relax``, ``t_sim``, ``sample_every``,
+    ``checkpoint_every``, ``flush_every`` (how long, how often: the estimate multiplies by
+    them), ``packing_fraction`` and ``centers`` (kept as the droplet count N), ``overlap_every``
+    and ``snapshot_every`` (kept as on/off: a sample's own cost is measured), and what a
+    dynamics or flow model ignores (the area constraint under Cahn-Hilliard, ``friction`` and
+    ``flow_every`` under the imposed flow)."""
+    d = cfg.to_dict()
+    for k in ("Pe", "seed", "d", "eps", "M", "eta", "mu_area", "target_error", "t_relax",
+              "t_sim", "sample_every", "checkpoint_every", "flush_every", "packing_fraction",
+              "centers", "overlap_every", "snapshot_every", "overlap_dy", "L_sub", "dt", "Lx",
+              "flow_every"):
+        d.pop(k, None)
+    if cfg.dynamics == "cahn-hilliard":
+        d.pop("area_constraint", None)
+    if cfg.flow == "imposed":
+        d.pop("friction", None)
+    else:
+        d["flow_every"] = int(cfg.flow_every_)
+    d.update(N=int(cfg.n_droplets), L_sub=int(cfg.L_sub_), dt=_run_dt(cfg), Lx=int(cfg.Lx_),
+             overlap=bool(cfg.overlap_every_ // cfg.sample_every),
+             snapshots=bool(cfg.snapshot_every_ // cfg.sample_every))
+    d["frozen"] = len(cfg.frozen)
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in d.items()))
+
+
+def cost_label(cfg: Config) -> str:
+    """A short description of a point's cost class (the keys that usually differ)."""
+    s = (f"N={cfg.n_droplets} box={cfg.L_sub_} L={cfg.L}x{cfg.Lx_} dt={_run_dt(cfg):g} "
+         f"{cfg.dynamics} {cfg.integrator} {cfg.laplacian} {cfg.advection} {cfg.flow}")
+    if cfg.flow != "imposed":
+        s += f"/{cfg.flow_every_}"
+    return s
+
+
+@dataclass
+class StepCost:
+    """The measured cost of one simulation (one thread unless the config says otherwise):
+    wall seconds per time step with the flow on and during the relaxation, and a sample's own
+    cost beyond the steps of its velocity window (the run's observers included)."""
+
+    s_per_step: float
+    s_per_relax_step: float
+    s_per_sample: float
+    s_per_heavy_sample: float  # extra for a sample that also takes overlap profiles/snapshots
+    site_rate: float  # site-updates per second with the flow on
+    steps_timed: int
+    seconds: float  # wall time spent measuring (building the scene included)
+    cpu_fraction: float = 1.0  # process CPU / wall time while stepping (< 1: a busy machine)
+
+    def point_seconds(self, cfg: Config, t_done: float = 0.0, samples_done: int = 0) -> float:
+        """Estimated wall seconds of a run of ``cfg`` (from ``t_done`` time units with the
+        flow on and ``samples_done`` samples, for a point resumed from its checkpoint): the
+        relaxation, t_sim + 1 time units with the flow on (the last sample's velocity window),
+        and every sample."""
+        dt = _run_dt(cfg)
+        relax = round(cfg.t_relax / dt) if samples_done == 0 else 0
+        flow = max(0, round((cfg.t_sim + 1 - t_done) / dt))
+        n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
+        left = max(0, n_total - samples_done)
+        a, b = (cfg.overlap_every_ // cfg.sample_every, cfg.snapshot_every_ // cfg.sample_every)
+
+        def multiples(s: int) -> int:  # sample indices in [samples_done, n_total) that s divides
+            return 0 if not s else -(-n_total // s) - -(-samples_done // s)
+
+        heavy = multiples(a) + multiples(b) - (multiples(math.lcm(a, b)) if a and b else 0)
+        return (relax * self.s_per_relax_step + flow * self.s_per_step
+                + left * self.s_per_sample + heavy * self.s_per_heavy_sample)
+
+
+class CostProbe:
+    """One class's measurement (:func:`measure_cost`), in steps that can be interleaved with
+    other classes' (:func:`measure_costs`): building the scene, relaxing ``warm_units`` time
+    units (leaving the sharp initial discs) and timing one chunk of relaxation (a quarter of
+    ``seconds``) happen on construction; each :meth:`chunk` times one chunk of ``chunks`` with
+    the flow on (a whole number of time units and of flow solves, at least ``min_steps``
+    steps, about ``seconds / chunks`` each); :meth:`finish` times the samples and returns the
+    :class:`StepCost` (the median chunk: the machine may be shared)."""
+
+    def __init__(self, cfg: Config, seconds: float = 0.4, min_steps: int = 16,
+                 warm_units: float = 5.0, chunks: int = 5) -> None:
+        from .simulation import Simulation
+
+        self.t_start = time.perf_counter()
+        self.cfg = cfg.replace(target_error=None, dt=_run_dt(cfg)) \
+            if cfg.target_error is not None else cfg
+        self.sim = sim = Simulation(self.cfg)
+        self.dt = dt = float(self.cfg.dt_)
+        self.unit = max(1, round(1.0 / dt))  # steps per time unit (the checks and recentring)
+        self.stride = math.lcm(self.unit, int(self.cfg.flow_every_)
+                               if self.cfg.flow != "imposed" else 1)
+        self.min_steps = min_steps
+        sim.relax(warm_units)
+        t0 = time.perf_counter()
+        sim.relax(self.stride * dt)
+        guess = (time.perf_counter() - t0) / self.stride
+        n = self._steps_for(0.25 * seconds, guess)
+        t0 = time.perf_counter()
+        sim.relax(n * dt)
+        self.s_relax = (time.perf_counter() - t0) / n
+        sim.step(self.stride)  # the flow on (the stokes solver's first solve)
+        self.n = self._steps_for(seconds / chunks, self.s_relax)
+        self.times: list[float] = []
+        self.cpu = 0.0
+        self.wall = 0.0
+        self.spent = time.perf_counter() - self.t_start
+
+    def _steps_for(self, budget: float, per_step: float) -> int:
+        n = max(self.min_steps, math.ceil(budget / max(per_step, 1e-9)))
+        return min(-(-n // self.stride) * self.stride, 1 << 22)
+
+    def chunk(self) -> None:
+        c0, t0 = time.process_time(), time.perf_counter()
+        self.sim.step(self.n)
+        el = time.perf_counter() - t0
+        self.times.append(el / self.n)
+        self.cpu += time.process_time() - c0
+        self.wall += el
+        self.spent += el
+
+    def finish(self) -> StepCost:
+        """Time the samples (each beside one velocity window of plain steps: a sample's own
+        cost is the difference; the median over five plain samples, and over three that also
+        take the overlap profiles and snapshots where the config has them)."""
+        from .observers import Sample, default_observers
+
+        t_fin = time.perf_counter()
+        sim, cfg, unit = self.sim, self.cfg, self.unit
+        s_step = statistics.median(self.times)
+        obs = default_observers(cfg)
+
+        def one_sample(index: int) -> float:
+            t0 = time.perf_counter()
+            sim.step(unit)
+            t1 = time.perf_counter()
+            for o in obs:
+                o.before(sim, index)
+            ov = 1 if any(o.wants_overlap(index) for o in obs) else 0
+            rb, extra = sim.sample_with_profiles(1, cfg.sample_every, ov, cfg.overlap_dy,
+                                                 tail=False)  # one time unit, then the sample
+            smp = Sample(t=sim.t, index=index, rows=rb, extra=extra)
+            for o in obs:
+                o.record(smp)
+            return (time.perf_counter() - t1) - (t1 - t0)
+
+        one_sample(0)  # warm-up (first allocations and conversions of the process)
+        one_sample(1)
+        plain = max(0.0, statistics.median(one_sample(i) for i in range(1, 6)))
+        heavy = max(0.0, statistics.median(one_sample(0) for _ in range(3)) - plain)
+        return StepCost(s_per_step=s_step, s_per_relax_step=self.s_relax, s_per_sample=plain,
+                        s_per_heavy_sample=heavy,
+                        site_rate=cfg.n_droplets * cfg.L_sub_**2 / s_step,
+                        steps_timed=len(self.times) * self.n,
+                        seconds=self.spent + time.perf_counter() - t_fin,
+                        cpu_fraction=self.cpu / self.wall if self.wall else 1.0)
+
+
+def measure_cost(cfg: Config, seconds: float = 0.4, min_steps: int = 16,
+                 warm_units: float = 5.0) -> StepCost:
+    """Measure :class:`StepCost` on a fresh simulation of ``cfg`` itself (its own dt, box,
+    droplets, stencil, integrator and flow; ``cfg.threads`` as given, so pass threads = 1 for
+    a sweep worker): see :class:`CostProbe`. About ``1.4 * seconds`` of wall time."""
+    probe = CostProbe(cfg, seconds, min_steps, warm_units)
+    for _ in range(5):
+        probe.chunk()
+    return probe.finish()
+
+
+def _probe_bytes(cfg: Config) -> float:
+    """Rough memory of one simulation (its boxes' arrays and the channel-sized fields)."""
+    return 8.0 * (16 * cfg.n_droplets * cfg.L_sub_**2 + 16 * cfg.L * cfg.Lx_)
+
+
+def measure_costs(cfgs: list[Config], seconds: float = 0.4, chunks: int = 5,
+                  max_bytes: float = 1e9) -> list[StepCost]:
+    """:func:`measure_cost` of several configs with their flow-on chunks interleaved (round
+    robin), so that a burst of load from other work on the machine falls on every class
+    instead of on one; classes are held together in batches of at most ``max_bytes`` of
+    simulations."""
+    out: list[StepCost] = []
+    i = 0
+    while i < len(cfgs):
+        batch, size = [], 0.0
+        while i < len(cfgs) and (not batch or size + _probe_bytes(cfgs[i]) <= max_bytes):
+            batch.append(cfgs[i])
+            size += _probe_bytes(cfgs[i])
+            i += 1
+        probes = [CostProbe(c, seconds, chunks=chunks) for c in batch]
+        for _ in range(chunks):
+            for p in probes:
+                p.chunk()
+        out += [p.finish() for p in probes]
+    return out
+
+
+def pack_longest_first(seconds: list[float], workers: int) -> list[float]:
+    """Longest-processing-time-first packing of independent jobs onto ``workers`` workers
+    (each job to the least-loaded worker, longest first); the workers' loads. The sweep's wall
+    time is their maximum (at most 4/3 of the optimum, and never below the longest job)."""
+    import heapq
+
+    loads = [(0.0, i) for i in range(max(1, workers))]
+    for s in sorted(seconds, reverse=True):
+        load, i = heapq.heappop(loads)
+        heapq.heappush(loads, (load + s, i))
+    return [load for load, _ in sorted(loads, key=lambda x: x[1])]
+
+
+def _progress(run_dir: Path) -> tuple[float, int]:
+    """(flow time done, samples done) of a point resumed from its checkpoint; (0, 0) if none
+    can be read (the point then counts in full)."""
+    ck = run_dir / "checkpoint.bin"
+    try:
+        with ck.open("rb") as f:
+            n = int.from_bytes(f.read(8), "little")
+            head = json.loads(f.read(n))
+        return float(head["t"]), int(head["samples_done"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0.0, 0
+
+
 # ---------------------------------------------------------------------------- clusters
 def slurm_cluster(cluster: dict[str, Any]) -> Any:
     """A dask_jobqueue.SLURMCluster (not yet scaled) from a sweep's [cluster] table: every
@@ -384,28 +621,130 @@ def write_status(out: Path, points: list[Point], results: dict[str, dict[str, An
     os.replace(tmp, out / STATUS)
 
 
+def _hours(s: float) -> str:
+    return f"{s:.0f} s" if s < 600 else f"{s / 3600:.3g} h"
+
+
 def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
-            rate: float | None = None, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """List the points with their state and estimated cost; returns the totals."""
+            rate: float | None = None, log: Callable[[str], None] = print,
+            measure: Callable[[Config], StepCost] | None = None,
+            seconds: float = 0.4) -> dict[str, Any]:
+    """List the points with their state and estimated cost; returns the totals.
+
+    Each unfinished point's wall time is estimated from a short measured rate of its own
+    numerics: the points are grouped by :func:`cost_key` (same cost per step and per sample),
+    each class is measured once by ``measure`` (default :func:`measure_costs`: every class
+    with about ``seconds`` of stepping, the classes' chunks interleaved, on one thread as a
+    sweep worker runs, or the sweep's ``[sweep] threads``), and a point's estimate is its
+    relaxation and flow steps and samples at its class's measured costs
+    (:meth:`StepCost.point_seconds`; a point with a checkpoint from where it stopped, a point
+    with only its analysis left as 0). The wall time on the workers is a longest-first
+    packing of the points (they are independent). With ``rate`` (site-updates per second per
+    core) nothing is measured and every point costs ``site_updates / rate``, as before this
+    estimate existed.
+
+    Workers: ``workers``, else the ``[cluster]`` table's ``cores x jobs``, else this machine's
+    cores. Not estimated: the analysis of each point and, under ``target_error``, the dt pilot
+    (the default dt of the point's numerics is assumed)."""
     points = expand(spec)
-    todo = [p for p in points if point_state(out / p.relpath) != "done"]
-    if rate is None and todo:
-        rate = measure_rate(todo[0].config)
+    states = {p.relpath: point_state(out / p.relpath) for p in points}
+    todo = [p for p in points if states[p.relpath] != "done"]
+    if workers:
+        n = workers
+    elif spec.cluster:
+        n = int(spec.cluster.get("cores", 1)) * int(spec.cluster.get("jobs", 1))
+    else:
+        n = os.cpu_count() or 1
+
+    def worker_cfg(p: Point) -> Config:
+        return p.config if "threads" in spec.sweep else p.config.replace(threads=1)
+
+    classes: dict[Any, dict[str, Any]] = {}
+    member: dict[str, int] = {}
+    t_measure = time.perf_counter()
+    if rate is None:
+        for p in todo:
+            cfg = worker_cfg(p)
+            key = cost_key(cfg)
+            if key not in classes:
+                classes[key] = {"class": len(classes), "label": cost_label(cfg),
+                                "config": cfg, "points": 0}
+            classes[key]["points"] += 1
+            member[p.relpath] = classes[key]["class"]
+        if measure is None:  # interleaved, so that load from other work hits every class
+            costs = measure_costs([c["config"] for c in classes.values()], seconds=seconds)
+        else:
+            costs = [measure(c["config"]) for c in classes.values()]
+        for c, cost in zip(classes.values(), costs, strict=True):
+            c["cost"] = cost
+    t_measure = time.perf_counter() - t_measure
+    by_index = {c["class"]: c for c in classes.values()}
+
     total = 0.0
+    estimates: dict[str, float] = {}
     for p in points:
-        st = point_state(out / p.relpath)
+        st = states[p.relpath]
         su = site_updates(p.config)
+        line = (f"  {p.relpath:40s} {st:8s} N={p.config.n_droplets:4d} dt={_run_dt(p.config):g} "
+                f"box={p.config.L_sub_} site-updates={su:.2e}")
         if st != "done":
             total += su
-        log(f"  {p.relpath:40s} {st:8s} N={p.config.n_droplets:4d} dt={p.config.dt_:g} "
-            f"site-updates={su:.2e}")
-    n = workers or os.cpu_count() or 1
-    secs = total / rate if rate else 0.0
-    log(f"{len(points)} points, {len(todo)} to run: {total:.3e} site-updates"
-        + (f"; at {rate:.3g} site-updates/s per core (measured) about {secs:.0f} core-s, "
-           f"{secs / min(n, max(len(todo), 1)):.0f} s on {n} worker(s)" if todo else ""))
-    return {"points": len(points), "todo": len(todo), "site_updates": total, "rate": rate,
-            "core_seconds": secs}
+            if rate is not None:
+                est = su / rate if st != "analyse" else 0.0
+                line += f"  est {est:.3g} s"
+            else:
+                c = by_index[member[p.relpath]]
+                cost: StepCost = c["cost"]
+                t_done, s_done = _progress(out / p.relpath) if st == "resume" else (0.0, 0)
+                est = 0.0 if st == "analyse" else cost.point_seconds(p.config, t_done, s_done)
+                line += (f"  class {c['class']} ({cost.site_rate:.3g} site-updates/s, "
+                         f"{cost.s_per_step:.3g} s/step)  est {est:.3g} s")
+            estimates[p.relpath] = est
+        log(line)
+    secs = sum(estimates.values())
+    loads = pack_longest_first(list(estimates.values()), n) if estimates else [0.0] * n
+    wall = max(loads)
+    class_rows = []
+    if rate is None and classes:
+        log(f"cost classes (points with the same cost per step and per sample; measured on "
+            f"{'the sweep threads' if 'threads' in spec.sweep else 'one thread'}, as a worker "
+            "runs):")
+        for c in classes.values():
+            cost = c["cost"]
+            class_rows.append({"class": c["class"], "label": c["label"], "points": c["points"],
+                               **asdict(cost),
+                               "point_seconds": sum(v for k, v in estimates.items()
+                                                    if member.get(k) == c["class"])})
+            log(f"  class {c['class']}: {c['label']}: {c['points']} point(s), "
+                f"{cost.s_per_step:.3e} s/step ({cost.site_rate:.3g} site-updates/s), relax "
+                f"{cost.s_per_relax_step:.3e} s/step, sample {cost.s_per_sample * 1e3:.2f} ms"
+                + (f" (+{cost.s_per_heavy_sample * 1e3:.2f} ms with overlap/snapshot)"
+                   if cost.s_per_heavy_sample else "")
+                + f"; {cost.steps_timed} steps timed, {cost.seconds:.2f} s, cpu/wall "
+                f"{cost.cpu_fraction:.2f}")
+    eff_rate = rate if rate is not None else (total / secs if secs else None)
+    summary = f"{len(points)} points, {len(todo)} to run: {total:.3e} site-updates"
+    if todo:
+        how = (f"at the given rate {rate:.3g} site-updates/s per core for every point (one "
+               "global rate, nothing measured)" if rate is not None else
+               f"estimated from a short measured rate of each point's own numerics "
+               f"({len(classes)} class{'es' if len(classes) != 1 else ''} measured, "
+               f"{t_measure:.1f} s spent measuring; effective {eff_rate:.3g} site-updates/s "
+               "per core)")
+        summary += (f"; {how}: about {secs:.0f} core-s = {secs / 3600:.3g} core-h, "
+                    f"{wall:.0f} s ({_hours(wall)}) on {n} worker(s) (longest points first; "
+                    f"total / {n} = {_hours(secs / n)})")
+        busy = min((c["cost"].cpu_fraction for c in classes.values()), default=1.0)
+        if busy < 0.9:
+            summary += (f". The machine was busy while measuring (cpu/wall down to "
+                        f"{busy:.2f}): the estimate holds for a machine as loaded as now")
+    log(summary)
+    return {"points": len(points), "todo": len(todo), "site_updates": total, "rate": eff_rate,
+            "core_seconds": secs, "wall_seconds": wall, "workers": n, "worker_seconds": loads,
+            "estimates": estimates, "classes": class_rows,
+            "class_of": {k: member[k] for k in estimates if k in member},
+            "measure_seconds": t_measure if rate is None else 0.0,
+            "method": "global rate" if rate is not None else "per-class measured"}
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
