@@ -6,7 +6,7 @@ neutral-wetting wall).
     python benchmarks/wall_droplet.py run > benchmarks/results/wall_droplet.txt
     python benchmarks/wall_droplet.py plot     # docs/figures/wall_droplet.png
 
-`run` also writes benchmarks/results/wall_droplet_series.csv (every sample of every run) and
+`run` also writes benchmarks/results/wall_droplet_series.csv.gz (every sample of every run) and
 prints the tables from it (`report` reprints them from the CSV).
 
 Scene: L = 64 (Lx = 64 unless stated), d = 2, R = 8, one droplet, its centre y0 = 12 or 16
@@ -21,12 +21,14 @@ Drift velocity v_y = dy/dt: least-squares slope of the body centre y(t) over win
 (WINDOWS below). Speed: v_x over the same windows, against the undisturbed (imposed) flow
 averaged over a disc of the droplet's body radius at its centre height,
 u_disc(y) = 4 vmax [y (L - y) - R_b^2 / 4] / L^2, R_b^2 = area / pi.
-Checks at Ca = 0.2, y0 = 12: dt halved, L_sub 36 -> 48, Lx 64 -> 128.
+Checks at Ca = 0.2, y0 = 12: dt halved, L_sub 36 -> 48, Lx 64 -> 128. The flow is solved every
+step (flow_every = 1, pinned: later builds derive clamp(floor(eta / 50), 1, 8) by default).
 """
 
 from __future__ import annotations
 
 import csv
+import gzip
 import math
 import sys
 import time
@@ -38,7 +40,7 @@ import rustdrops.flow
 from rustdrops.errors import EscapeError
 
 RES = Path(__file__).resolve().parent / "results"
-SERIES_CSV = RES / "wall_droplet_series.csv"
+SERIES_CSV = RES / "wall_droplet_series.csv.gz"
 FIG = Path(__file__).resolve().parent.parent / "docs" / "figures" / "wall_droplet.png"
 
 L, D, R, M, XI, PED = 64, 2.0, 8.0, 0.1, 2.0, 50.0
@@ -129,7 +131,7 @@ def run_case(c: dict) -> tuple[list[dict], str]:
     kw = {k: c[k] for k in ("dt", "L_sub") if k in c}
     cfg = rustdrops.Config(L=L, Lx=lx, d=D, R=R, M=M, Pe=c["Pe"], flow=c["flow"],
                            eta=c["eta"], centers=[(lx / 2, c["y0"])], t_relax=T_RELAX,
-                           threads=1, **kw)
+                           threads=1, flow_every=1, **kw)
     s = rustdrops.Simulation(cfg)
     s.relax()
     vmax = s.derived()["vmax"]
@@ -164,7 +166,7 @@ def slope(t: np.ndarray, y: np.ndarray) -> float:
 def main_run() -> None:
     RES.mkdir(exist_ok=True)
     t_all = time.time()
-    with open(SERIES_CSV, "w", newline="") as f:
+    with gzip.open(SERIES_CSV, "wt", newline="") as f:
         w = csv.writer(f)
         w.writerow(["case", "flow", "Pe", "eta", "Ca", "y0", "t", "x", "y", "ar", "tilt", "area",
                     "u_disc", *EXTRA, "note"])
@@ -184,7 +186,7 @@ def main_run() -> None:
 
 def load() -> dict[str, dict]:
     out: dict[str, dict] = {}
-    with open(SERIES_CSV) as f:
+    with gzip.open(SERIES_CSV, "rt", newline="") as f:
         for r in csv.DictReader(f):
             d = out.setdefault(r["case"], dict(meta=r, rows=[]))
             d["rows"].append({k: float(r[k]) if r[k] != "" else float("nan")
