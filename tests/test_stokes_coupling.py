@@ -53,7 +53,8 @@ def test_stokes_velocity_is_divergence_free_and_driven_at_the_set_centreline_spe
 
 def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
     """The engine's flow of the state now is the solver's answer for f = -sum phi grad mu
-    computed here in NumPy from the same state (mean removed), averaged to the faces."""
+    computed here in NumPy from the same state (each droplet's own net x-force and the domain
+    mean removed), averaged to the faces."""
     s = _sim(Pe=4.0)
     cfg = s.config
     phi = s.fields()                       # (N, L, Lx), the state the next solve sees
@@ -69,6 +70,11 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
         mpad = np.pad(mu, ((1, 1), (0, 0)), mode="edge")
         fx -= p * 0.5 * (np.roll(mu, -1, 1) - np.roll(mu, 1, 1))
         fy -= p * 0.5 * (mpad[2:] - mpad[:-2])
+        # the droplet's own terms' net x-force (zero in the continuum, a lattice error here) is
+        # taken out in proportion to its field
+        own = cfg.alpha * p * (p * p - 3 * p + 2) - cfg.kappa * lap
+        f_own = -(p * 0.5 * (np.roll(own, -1, 1) - np.roll(own, 1, 1))).sum()
+        fx -= f_own * p / p.sum()
     fx -= fx.mean()
     fy -= fy.mean()
     ux, uy = s.velocity()

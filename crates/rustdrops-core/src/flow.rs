@@ -331,6 +331,10 @@ pub struct Stokes {
     umax: f64,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    /// Scratch: one box's mu of its own terms (`remove_self_force_x`).
+    own_mu: Vec<f64>,
+    /// The domain mean of the summed site force before its removal, at the last gather.
+    mean: (f64, f64),
     fxf: Vec<f64>,
     fyf: Vec<f64>,
 }
@@ -377,6 +381,8 @@ impl Stokes {
             umax: 0.0,
             fx: vec![0.0; n],
             fy: vec![0.0; n],
+            own_mu: Vec::new(),
+            mean: (0.0, 0.0),
             fxf: vec![0.0; n],
             fyf: vec![0.0; n + p.lx],
         })
@@ -398,6 +404,12 @@ impl Stokes {
     /// The last solved flow (face velocities and streamfunction).
     pub fn solution(&self) -> &crate::stokes::Flow {
         &self.out
+    }
+
+    /// The domain mean of the site force density before it was removed, at the last gather:
+    /// with one droplet, its net force over the channel's area.
+    pub fn removed_mean(&self) -> (f64, f64) {
+        self.mean
     }
 
     /// The force density at the sites (L x Lx each, mean removed) of the last solve.
@@ -458,6 +470,65 @@ impl Stokes {
                 }
             }
         }
+        self.remove_self_force_x(b, geo);
+    }
+
+    /// Remove the droplet's own net x-force, spread in proportion to its field. The force of its
+    /// bulk and gradient terms alone, -phi d_x (f'(phi) - kappa lap phi), integrates to zero in
+    /// the continuum (x is a symmetry of a droplet's own free energy; not y, where the walls
+    /// are); on the lattice a droplet carried by the flow keeps a net F_x of about -0.044 U/M
+    /// (the advection's truncation error, balanced by diffusion), which would pull it back and
+    /// push the fluid forward (docs/hydrodynamics.md, "A moving droplet's lattice net force").
+    /// The overlap forces between droplets are kept: they are the stress a packing carries.
+    fn remove_self_force_x(&mut self, b: &mut Subdomain, geo: &Geom) {
+        use crate::stencil::Rows;
+        use crate::subdomain::{fill_ghosts, PAD};
+        let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
+        // mu of the droplet's own terms: b.mu itself where no other box reaches
+        let own: &[f64] = if b.alone {
+            &b.mu
+        } else {
+            self.own_mu.resize(b.mu.len(), 0.0);
+            let t = &self.terms;
+            for r in 0..hh {
+                let o = (r + PAD) * s + PAD;
+                let v = Rows::new(&b.phi, s, w, r);
+                let out = &mut self.own_mu[o..][..w];
+                if self.nine {
+                    crate::terms::mu_row::<true, false>(out, &v, &[], t);
+                } else {
+                    crate::terms::mu_row::<false, false>(out, &v, &[], t);
+                }
+            }
+            fill_ghosts(&mut self.own_mu, geo, geo.x_edge(), geo.y_edges(b.oy));
+            &self.own_mu
+        };
+        let (mut f, mut m) = (0.0, 0.0);
+        for r in 0..hh {
+            let q = Rows::new(own, s, w, r);
+            let pc = &b.phi[(r + PAD) * s + PAD..][..w];
+            for k in 0..w {
+                f -= pc[k] * 0.5 * (q.r[k] - q.l[k]);
+                m += pc[k];
+            }
+        }
+        if m <= 0.0 {
+            return;
+        }
+        let c = f / m;
+        let win = crate::fields::Window::of(b, geo);
+        for r in 0..hh {
+            let gy = b.oy as usize + r;
+            let o = (r + PAD) * s + PAD;
+            for (c0, c1, x) in [(0, win.n1, win.x0), (win.n1, w, 0)] {
+                let n = c1 - c0;
+                let pc = &b.phi[o + c0..][..n];
+                let fx = &mut self.fx[gy * lx + x..][..n];
+                for k in 0..n {
+                    fx[k] -= c * pc[k];
+                }
+            }
+        }
     }
 
     /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`).
@@ -477,6 +548,7 @@ impl Stokes {
             self.fx.iter().sum::<f64>() / n,
             self.fy.iter().sum::<f64>() / n,
         );
+        self.mean = (mx, my);
         self.fx.iter_mut().for_each(|v| *v -= mx);
         self.fy.iter_mut().for_each(|v| *v -= my);
         crate::stokes::sites_to_faces(

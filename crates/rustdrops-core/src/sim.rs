@@ -1196,6 +1196,47 @@ mod tests {
         );
     }
 
+    /// A lone droplet carried by the flow exerts no net x-force on the fluid (its own terms'
+    /// net x-force is projected out; before, it was about -0.044 U/M, 1.5 % of its sum |f_x|),
+    /// while its y-force is left alone.
+    #[test]
+    fn a_moving_droplet_has_no_net_x_force() {
+        let mut p = Params::table_s1(64);
+        p.lx = 128;
+        p.pe = 100.0;
+        p.flow = crate::params::FlowModel::Stokes;
+        p.eta = 3.41;
+        p.flow_every = 1;
+        let init = InitSpec {
+            centers: vec![(64.0, 20.0)],
+            packing_fraction: 0.0,
+            seed: 0,
+            frozen: vec![],
+        };
+        let mut s = Simulation::new(p.clone(), &init, 1).unwrap();
+        s.relax(200.0).unwrap();
+        s.advance(300.0).unwrap();
+        let geo = s.geom;
+        s.refresh_alone();
+        s.gather_h_alone();
+        let bands = [s.h.as_slice()];
+        let h = HRows::new(&bands, geo.l, geo.lx);
+        let mut st = crate::flow::Stokes::new(&p, None).unwrap();
+        let mut refs: Vec<&mut Subdomain> = s.boxes.iter_mut().collect();
+        st.solve(&mut refs, &geo, &h, true).unwrap();
+        let n = (geo.l * geo.lx) as f64;
+        let (fx, fy) = st.forces();
+        let scale = fx.iter().map(|v| v.abs()).sum::<f64>();
+        let (mx, my) = st.removed_mean();
+        assert!(
+            (mx * n).abs() < 1e-12 * scale,
+            "net F_x {} of sum |f_x| {scale}",
+            mx * n
+        );
+        // 20 sites from a wall the droplet's own y-force is not zero (and not touched)
+        assert!((my * n).abs() > 1e-9 * fy.iter().map(|v| v.abs()).sum::<f64>());
+    }
+
     /// A box's kept face window is the window of its key (its position and the flow now).
     #[test]
     fn kept_face_windows_are_those_of_the_flow_now() {
