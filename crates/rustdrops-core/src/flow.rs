@@ -83,6 +83,15 @@ pub trait FlowProvider: Send + Sync {
     fn needs_solve(&self) -> bool {
         false
     }
+    /// Whether this step's solve wants the per-box part first (the parallel `FlowBoxes` phase,
+    /// after h): the same answer for every worker of one step, since the provider changes only
+    /// in its serial solve.
+    fn wants_box_phase(&self, _on: bool) -> bool {
+        false
+    }
+    /// The per-box part of the solve for one mobile box (boxes run in parallel: `&self`); its
+    /// results live in the box (`mu`, ghosts, scratch), read by the serial `solve`.
+    fn box_phase(&self, _b: &mut Subdomain, _geo: &Geom, _h: &HRows) {}
     /// What a checkpoint must keep of the provider for a resumed run to continue bit for bit
     /// (e.g. a flow solved every few steps, between solves); empty for a stateless flow.
     fn state_bytes(&self) -> Vec<u8> {
@@ -331,8 +340,6 @@ pub struct Stokes {
     umax: f64,
     fx: Vec<f64>,
     fy: Vec<f64>,
-    /// Scratch: one box's mu of its own terms (`remove_self_force_x`).
-    own_mu: Vec<f64>,
     /// The domain mean of the summed site force before its removal, at the last gather.
     mean: (f64, f64),
     fxf: Vec<f64>,
@@ -381,7 +388,6 @@ impl Stokes {
             umax: 0.0,
             fx: vec![0.0; n],
             fy: vec![0.0; n],
-            own_mu: Vec::new(),
             mean: (0.0, 0.0),
             fxf: vec![0.0; n],
             fyf: vec![0.0; n + p.lx],
@@ -417,12 +423,17 @@ impl Stokes {
         (&self.fx, &self.fy)
     }
 
-    /// Add -phi grad mu of box `b` into the site forces.
+    /// The site forces -phi grad mu of box `b` into its own buffer `b.force` (w x h of f_x,
+    /// then w x h of f_y, box-interior order), its own net x-force removed
+    /// ([`Stokes::remove_self_force_x`]); its mu stays in `b.mu` (ghosts filled), marked as the
+    /// step's own with `keep_mu`. Reads only `self`'s constants: the boxes of one step run in
+    /// parallel (the `FlowBoxes` phase), and the serial solve adds their buffers in droplet
+    /// order, so the sum does not depend on the thread count.
     #[inline(always)]
-    fn add_forces(&mut self, b: &mut Subdomain, geo: &Geom, h: &HRows, keep_mu: bool) {
+    fn box_forces_any(&self, b: &mut Subdomain, geo: &Geom, h: &HRows, keep_mu: bool) {
         use crate::stencil::Rows;
         use crate::subdomain::{fill_ghosts, PAD};
-        let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
+        let (w, hh, s) = (geo.w, geo.h, geo.stride());
         // in the box's own buffers: the step refills the ghosts of phi and overwrites mu
         let (xe, ye) = (geo.x_edge(), geo.y_edges(b.oy));
         fill_ghosts(&mut b.phi, geo, xe, ye);
@@ -454,55 +465,52 @@ impl Stokes {
         fill_ghosts(&mut b.mu, geo, xe, ye);
         // the Euler step of this same state reuses this mu instead of computing it again
         b.mu_fresh = keep_mu;
+        let n = w * hh;
+        b.force.resize(2 * n, 0.0);
+        let (bfx, bfy) = b.force.split_at_mut(n);
         for r in 0..hh {
-            let gy = b.oy as usize + r;
             let o = (r + PAD) * s + PAD;
-            // the box row's columns [c0, c1) land on global columns from x
-            for (c0, c1, x) in [(0, win.n1, win.x0), (win.n1, w, 0)] {
-                let n = c1 - c0;
-                let q = Rows::seg(&b.mu, s, r, c0, n);
-                let pc = &b.phi[o + c0..][..n];
-                let fx = &mut self.fx[gy * lx + x..][..n];
-                let fy = &mut self.fy[gy * lx + x..][..n];
-                for k in 0..n {
-                    fx[k] -= pc[k] * 0.5 * (q.r[k] - q.l[k]);
-                    fy[k] -= pc[k] * 0.5 * (q.d[k] - q.u[k]);
-                }
+            let q = Rows::new(&b.mu, s, w, r);
+            let pc = &b.phi[o..][..w];
+            let fx = &mut bfx[r * w..][..w];
+            let fy = &mut bfy[r * w..][..w];
+            for k in 0..w {
+                fx[k] = -pc[k] * 0.5 * (q.r[k] - q.l[k]);
+                fy[k] = -pc[k] * 0.5 * (q.d[k] - q.u[k]);
             }
         }
         self.remove_self_force_x(b, geo);
+        b.force_fresh = keep_mu;
     }
 
-    /// Remove the droplet's own net x-force, spread in proportion to its field. The force of its
-    /// bulk and gradient terms alone, -phi d_x (f'(phi) - kappa lap phi), integrates to zero in
-    /// the continuum (x is a symmetry of a droplet's own free energy; not y, where the walls
-    /// are); on the lattice a droplet carried by the flow keeps a net F_x of about -0.044 U/M
-    /// (the advection's truncation error, balanced by diffusion), which would pull it back and
-    /// push the fluid forward (docs/hydrodynamics.md, "A moving droplet's lattice net force").
-    /// The overlap forces between droplets are kept: they are the stress a packing carries.
-    fn remove_self_force_x(&mut self, b: &mut Subdomain, geo: &Geom) {
+    /// Remove the droplet's own net x-force from `b.force`, spread in proportion to its field.
+    /// The force of its bulk and gradient terms alone, -phi d_x (f'(phi) - kappa lap phi),
+    /// integrates to zero in the continuum (x is a symmetry of a droplet's own free energy; not
+    /// y, where the walls are); on the lattice a droplet carried by the flow keeps a net F_x of
+    /// about -0.044 U/M (the advection's truncation error, balanced by diffusion), which would
+    /// pull it back and push the fluid forward (docs/hydrodynamics.md, "Known limits"). The
+    /// overlap forces between droplets are kept: they are the stress a packing carries.
+    fn remove_self_force_x(&self, b: &mut Subdomain, geo: &Geom) {
         use crate::stencil::Rows;
         use crate::subdomain::{fill_ghosts, PAD};
-        let (w, hh, lx, s) = (geo.w, geo.h, geo.lx, geo.stride());
-        // mu of the droplet's own terms: b.mu itself where no other box reaches
-        let own: &[f64] = if b.alone {
-            &b.mu
-        } else {
-            self.own_mu.resize(b.mu.len(), 0.0);
+        let (w, hh, s) = (geo.w, geo.h, geo.stride());
+        // mu of the droplet's own terms: b.mu itself where no other box reaches; else in
+        // `b.next`, free until the step writes it
+        if !b.alone {
             let t = &self.terms;
             for r in 0..hh {
                 let o = (r + PAD) * s + PAD;
                 let v = Rows::new(&b.phi, s, w, r);
-                let out = &mut self.own_mu[o..][..w];
+                let out = &mut b.next[o..][..w];
                 if self.nine {
                     crate::terms::mu_row::<true, false>(out, &v, &[], t);
                 } else {
                     crate::terms::mu_row::<false, false>(out, &v, &[], t);
                 }
             }
-            fill_ghosts(&mut self.own_mu, geo, geo.x_edge(), geo.y_edges(b.oy));
-            &self.own_mu
-        };
+            fill_ghosts(&mut b.next, geo, geo.x_edge(), geo.y_edges(b.oy));
+        }
+        let own: &[f64] = if b.alone { &b.mu } else { &b.next };
         let (mut f, mut m) = (0.0, 0.0);
         for r in 0..hh {
             let q = Rows::new(own, s, w, r);
@@ -516,16 +524,53 @@ impl Stokes {
             return;
         }
         let c = f / m;
-        let win = crate::fields::Window::of(b, geo);
         for r in 0..hh {
-            let gy = b.oy as usize + r;
-            let o = (r + PAD) * s + PAD;
-            for (c0, c1, x) in [(0, win.n1, win.x0), (win.n1, w, 0)] {
-                let n = c1 - c0;
-                let pc = &b.phi[o + c0..][..n];
-                let fx = &mut self.fx[gy * lx + x..][..n];
-                for k in 0..n {
-                    fx[k] -= c * pc[k];
+            let pc = &b.phi[(r + PAD) * s + PAD..][..w];
+            let fx = &mut b.force[r * w..][..w];
+            for k in 0..w {
+                fx[k] -= c * pc[k];
+            }
+        }
+    }
+
+    /// The per-box part of the gather (on the AVX2 build of the same code where the CPU has
+    /// it: no FMA, the same bits).
+    fn box_forces(&self, b: &mut Subdomain, geo: &Geom, h: &HRows, keep_mu: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu::use_avx2() {
+            // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
+            unsafe { self.box_forces_avx2(b, geo, h, keep_mu) };
+            return;
+        }
+        self.box_forces_any(b, geo, h, keep_mu);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn box_forces_avx2(&self, b: &mut Subdomain, geo: &Geom, h: &HRows, keep_mu: bool) {
+        self.box_forces_any(b, geo, h, keep_mu);
+    }
+
+    /// The site forces of every mobile box, added from their buffers in droplet order.
+    fn accumulate(&mut self, boxes: &[&mut Subdomain], geo: &Geom) {
+        let (w, hh, lx) = (geo.w, geo.h, geo.lx);
+        self.fx.fill(0.0);
+        self.fy.fill(0.0);
+        for b in boxes.iter().filter(|b| !b.frozen) {
+            let win = crate::fields::Window::of(b, geo);
+            let (bfx, bfy) = b.force.split_at(w * hh);
+            for r in 0..hh {
+                let gy = b.oy as usize + r;
+                // the box row's columns [c0, c1) land on global columns from x
+                for (c0, c1, x) in [(0, win.n1, win.x0), (win.n1, w, 0)] {
+                    let n = c1 - c0;
+                    let (sx, sy) = (&bfx[r * w + c0..][..n], &bfy[r * w + c0..][..n]);
+                    let fx = &mut self.fx[gy * lx + x..][..n];
+                    let fy = &mut self.fy[gy * lx + x..][..n];
+                    for k in 0..n {
+                        fx[k] += sx[k];
+                        fy[k] += sy[k];
+                    }
                 }
             }
         }
@@ -542,7 +587,14 @@ impl Stokes {
         h: &HRows,
         keep_mu: bool,
     ) -> Result<()> {
-        self.gather_forces(boxes, geo, h, keep_mu);
+        // the boxes' own parts were computed by the parallel `FlowBoxes` phase of this step
+        // where every mobile box says so; otherwise here
+        if keep_mu && boxes.iter().all(|b| b.frozen || b.force_fresh) {
+            self.accumulate(boxes, geo);
+        } else {
+            self.gather_forces(boxes, geo, h, keep_mu);
+        }
+        boxes.iter_mut().for_each(|b| b.force_fresh = false);
         let n = self.fx.len() as f64;
         let (mx, my) = (
             self.fx.iter().sum::<f64>() / n,
@@ -562,8 +614,8 @@ impl Stokes {
         Ok(())
     }
 
-    /// The site forces of every mobile box (on the AVX2 build of the same code where the CPU
-    /// has it: no FMA, the same bits).
+    /// The whole gather on the calling thread (the diagnostic solve, and a solve whose boxes
+    /// did not run the `FlowBoxes` phase).
     fn gather_forces(
         &mut self,
         boxes: &mut [&mut Subdomain],
@@ -571,40 +623,10 @@ impl Stokes {
         h: &HRows,
         keep_mu: bool,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::cpu::use_avx2() {
-            // SAFETY: `use_avx2` checked that the CPU has AVX2; same safe code compiled for AVX2.
-            unsafe { self.gather_forces_avx2(boxes, geo, h, keep_mu) };
-            return;
-        }
-        self.gather_forces_any(boxes, geo, h, keep_mu);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn gather_forces_avx2(
-        &mut self,
-        boxes: &mut [&mut Subdomain],
-        geo: &Geom,
-        h: &HRows,
-        keep_mu: bool,
-    ) {
-        self.gather_forces_any(boxes, geo, h, keep_mu);
-    }
-
-    #[inline(always)]
-    fn gather_forces_any(
-        &mut self,
-        boxes: &mut [&mut Subdomain],
-        geo: &Geom,
-        h: &HRows,
-        keep_mu: bool,
-    ) {
-        self.fx.fill(0.0);
-        self.fy.fill(0.0);
         for b in boxes.iter_mut().filter(|b| !b.frozen) {
-            self.add_forces(b, geo, h, keep_mu);
+            self.box_forces(b, geo, h, keep_mu);
         }
+        self.accumulate(boxes, geo);
     }
 }
 
@@ -679,6 +701,14 @@ impl FlowProvider for Stokes {
     fn needs_solve(&self) -> bool {
         true
     }
+    fn wants_box_phase(&self, on: bool) -> bool {
+        !(self.solved_on == Some(on) && self.age < self.every as u64)
+    }
+    fn box_phase(&self, b: &mut Subdomain, geo: &Geom, h: &HRows) {
+        if !b.frozen {
+            self.box_forces(b, geo, h, true);
+        }
+    }
     fn stream_function(&self) -> Option<&[f64]> {
         Some(&self.out.psi)
     }
@@ -708,7 +738,7 @@ impl FlowProvider for Stokes {
     ) -> Result<()> {
         // solved at the first step, every `flow_every` steps, and at once when the drive
         // changes (relaxation to drive, a new Pe); the schedule is part of the checkpoint
-        if self.solved_on == Some(on) && self.age < self.every as u64 {
+        if !self.wants_box_phase(on) {
             self.age += 1;
             return Ok(());
         }

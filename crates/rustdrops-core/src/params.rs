@@ -1146,7 +1146,7 @@ pub const SCHEMA: &[ParamSpec] = &[
         name: "flow_every",
         group: Group::Numerics,
         kind: Kind::Int,
-        default: Default::Derived("auto_flow_every(eta) = clamp(floor(eta / 50), 1, 8): 8 at the default eta"),
+        default: Default::Derived("auto_flow_every(eta) = clamp(floor(eta / 50), 1, 16): 13 at the default eta"),
         range: Range {
             lo: incl(1.0),
             hi: incl(1e6),
@@ -1480,11 +1480,14 @@ pub fn deformation_growth(ped: f64) -> f64 {
 /// (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1).
 /// The default `flow_every`: the flow between solves lags the droplets by up to
 /// (flow_every - 1) steps, an error that scales like (flow_every - 1) / eta (the droplets' own
-/// flow is sigma / eta). Measured (benchmarks/flow_every_error.py, docs/hydrodynamics.md): at
-/// eta = 680 on the dense default scene, flow_every = 8 moves <V_par> by 1e-5 of itself; at
-/// eta = 3.4-6.8 near a wall it moves a capillary drift by 1-2 %, hence 1 below eta = 100.
+/// flow is sigma / eta), so the rule keeps that ratio near 1/50. Measured
+/// (benchmarks/flow_every_error.py, docs/hydrodynamics.md): at eta = 680 on the dense default
+/// scene the error in <V_par> grows linearly, 1.3e-5 of itself at flow_every = 8 and 5e-5 at
+/// 32 (13, the default there: about 2e-5); at eta = 3.4-6.8 near a wall 8 would move a capillary
+/// drift by 1-2 %, hence 1 below eta = 100. The cap 16 keeps the flow part <= 0.5 of the phase
+/// field at L = 512 on 2 threads (its solve is serial).
 pub fn auto_flow_every(eta: f64) -> usize {
-    ((eta / 50.0).floor() as usize).clamp(1, 8)
+    ((eta / 50.0).floor() as usize).clamp(1, 16)
 }
 
 pub fn auto_l_sub(r: f64, xi: f64, ped: f64) -> usize {
@@ -1726,7 +1729,7 @@ mod tests {
         assert_eq!(r.get("Lx"), &Value::Int(128));
         assert_eq!(r.get("dt"), &Value::Float(0.5));
         assert_eq!(r.get("L_sub"), &Value::Int(32));
-        assert_eq!(r.get("flow_every"), &Value::Int(8));
+        assert_eq!(r.get("flow_every"), &Value::Int(13));
         assert_eq!(r.get("overlap_every"), &Value::Int(1000));
         assert_eq!(r.get("target_error"), &Value::None);
         assert_eq!(r.n_droplets, 55);
@@ -1848,11 +1851,11 @@ mod tests {
 
     #[test]
     fn auto_flow_every_follows_eta() {
-        assert_eq!(auto_flow_every(680.0), 8);
+        assert_eq!(auto_flow_every(680.0), 13);
         assert_eq!(auto_flow_every(200.0), 4);
         assert_eq!(auto_flow_every(99.0), 1);
         assert_eq!(auto_flow_every(3.4), 1);
-        assert_eq!(auto_flow_every(1e9), 8);
+        assert_eq!(auto_flow_every(1e9), 16);
     }
 
     #[test]

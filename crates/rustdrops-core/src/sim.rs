@@ -22,6 +22,9 @@ const H_BAND_ROWS: usize = 16;
 pub enum Phase {
     /// Gather the shared field h = sum phi^2 (parallel over row bands).
     GatherH,
+    /// The per-box part of the flow provider's solve (parallel over boxes; only on the steps
+    /// where it solves: e.g. each droplet's force from its mu).
+    FlowBoxes,
     /// The flow provider's global solve from the droplets' state (serial; only for providers
     /// that need one).
     FlowSolve,
@@ -564,6 +567,7 @@ impl Simulation {
     pub fn phases(&self) -> Vec<Phase> {
         let mut ph = vec![Phase::GatherH];
         if self.flow.needs_solve() {
+            ph.push(Phase::FlowBoxes);
             ph.push(Phase::FlowSolve);
         }
         ph.push(Phase::Boxes);
@@ -610,6 +614,17 @@ impl Simulation {
             for &ph in phases {
                 match ph {
                     Phase::GatherH => self.gather_h_alone(),
+                    Phase::FlowBoxes => {
+                        let t0 = std::time::Instant::now();
+                        if self.flow.wants_box_phase(on) {
+                            let bands = [self.h.as_slice()];
+                            let h = HRows::new(&bands, geo.l, geo.lx);
+                            for b in self.boxes.iter_mut() {
+                                self.flow.box_phase(b, &geo, &h);
+                            }
+                        }
+                        self.flow_seconds += t0.elapsed().as_secs_f64();
+                    }
                     Phase::FlowSolve => {
                         let t0 = std::time::Instant::now();
                         let bands = [self.h.as_slice()];
@@ -733,7 +748,7 @@ impl Simulation {
                     Ok(false) => {}
                 }
             }
-            Phase::GatherH | Phase::Boxes => unreachable!("parallel phase"),
+            Phase::GatherH | Phase::FlowBoxes | Phase::Boxes => unreachable!("parallel phase"),
         };
         // one parallel phase's items, claimed from the worker's own queue first
         let parallel = |ph: Phase, w: usize, e: u32, check: bool| -> bool {
@@ -742,20 +757,20 @@ impl Simulation {
                 Phase::GatherH => (&lay.bands, nbands),
                 _ => (&lay.owned, nb),
             };
-            // h is read-only in the box phase: read every band once
-            let hg = if ph == Phase::Boxes {
-                read_h()
-            } else {
-                Vec::new()
-            };
+            // h is read-only in the box phases: read every band once
+            let boxes = matches!(ph, Phase::Boxes | Phase::FlowBoxes);
+            let hg = if boxes { read_h() } else { Vec::new() };
             let hs: Vec<&[f64]> = hg.iter().map(|g| g.as_slice()).collect();
             let h = HRows::new(&hs, H_BAND_ROWS, lx);
-            let fl = if ph == Phase::Boxes {
+            let fl = if boxes {
                 Some(flow.read().unwrap())
             } else {
                 None
             };
             let view = fl.as_ref().map(|f| f.view(on));
+            // the same answer on every worker: the provider changes only in its serial solve
+            let prep = ph == Phase::FlowBoxes && fl.as_ref().is_some_and(|f| f.wants_box_phase(on));
+            let t0 = std::time::Instant::now();
             let mut last = false;
             for qi in (0..t).map(|j| (w + j) % t) {
                 while let Some(item) = queues[qi].0.claim(e, lists[qi].len()) {
@@ -770,6 +785,14 @@ impl Simulation {
                             let refs: Vec<&Subdomain> = guards.iter().map(|g| &**g).collect();
                             gather_band(&mut band, i, &refs, &geo);
                         }
+                        (Phase::FlowBoxes, _) => {
+                            if prep {
+                                let mut b = cells[i].0.write().unwrap();
+                                if let Some(f) = fl.as_ref() {
+                                    f.box_phase(&mut b, &geo, &h);
+                                }
+                            }
+                        }
                         (_, Some(v)) => {
                             let mut b = cells[i].0.write().unwrap();
                             if let Some(m) = box_step(&mut b, check, &geo, k, v, &h) {
@@ -782,6 +805,10 @@ impl Simulation {
                         last = true;
                     }
                 }
+            }
+            // the per-box part of the flow, as one worker spends it (the others in parallel)
+            if prep && w == 0 {
+                flow_nanos.fetch_add(t0.elapsed().as_nanos() as u64, Ordering::Relaxed);
             }
             last
         };

@@ -206,6 +206,10 @@ pub struct Subdomain {
     /// `mu` (ghosts filled) is the chemical potential of the field now, with the h of this
     /// step: computed by a flow solve that needed it for the force, so the step reuses it.
     pub(crate) mu_fresh: bool,
+    /// The site forces of this box's droplet (flow solve scratch: w x h of f_x, then of f_y).
+    pub(crate) force: Vec<f64>,
+    /// `force` is that of the state now, computed by this step's `FlowBoxes` phase.
+    pub(crate) force_fresh: bool,
 }
 
 impl Subdomain {
@@ -223,6 +227,8 @@ impl Subdomain {
             faces: Vec::new(),
             faces_key: None,
             mu_fresh: false,
+            force: Vec::new(),
+            force_fresh: false,
         }
     }
 
