@@ -1,7 +1,8 @@
 """SHA-256 of the engine state (every droplet's field and box origin, and the step counters; not
 the checkpoint header, whose format is not physics) after a short relax + flow run, for the
 configurations below (CH 5pt/9pt with central2/central4, AC penalty and Lagrange, noflux and
-Dirichlet boxes, the four implicit/exponential integrators), on 1 and 2 threads. Used to check that
+Dirichlet boxes, the four implicit/exponential integrators, flow = "stokes" at flow_every 1 and
+13), on 1 and 2 threads. Used to check that
 an optimisation leaves every bit unchanged: run it before and after and diff the outputs.
 
     python benchmarks/state_hashes.py > before.txt
@@ -31,6 +32,8 @@ CASES: dict[str, dict[str, Any]] = {
     "imex2": dict(integrator="imex2", dt=1.0),
     "etd1": dict(integrator="etd1", dt=1.0),
     "etdrk2": dict(integrator="etdrk2", dt=1.0),
+    "stokes": dict(flow="stokes", eta=50.0, L=64, packing_fraction=0.67),
+    "stokes13": dict(flow="stokes", L=64, packing_fraction=0.67),
 }
 
 

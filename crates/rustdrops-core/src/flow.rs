@@ -394,6 +394,11 @@ impl Stokes {
         })
     }
 
+    /// Whether this step solves: the first step, every `flow_every` steps, and a change of drive.
+    fn due(&self, on: bool) -> bool {
+        !(self.solved_on == Some(on) && self.age < self.every as u64)
+    }
+
     fn speed_of_out(&self) -> f64 {
         self.out
             .ux
@@ -434,35 +439,14 @@ impl Stokes {
         use crate::stencil::Rows;
         use crate::subdomain::{fill_ghosts, PAD};
         let (w, hh, s) = (geo.w, geo.h, geo.stride());
-        // in the box's own buffers: the step refills the ghosts of phi and overwrites mu
-        let (xe, ye) = (geo.x_edge(), geo.y_edges(b.oy));
-        fill_ghosts(&mut b.phi, geo, xe, ye);
-        let win = crate::fields::Window::of(b, geo);
-        let t = &self.terms;
-        for r in 0..hh {
-            let o = (r + PAD) * s + PAD;
-            let out = &mut b.mu[o..][..w];
-            if b.alone {
-                // as the step computes it (no other box here: no overlap term), so that the
-                // step can reuse it bit for bit
-                let v = Rows::new(&b.phi, s, w, r);
-                if self.nine {
-                    crate::terms::mu_row::<true, false>(out, &v, &[], t);
-                } else {
-                    crate::terms::mu_row::<false, false>(out, &v, &[], t);
-                }
-                continue;
-            }
-            for (c0, c1, hs) in win.segments(h.row(b.oy as usize + r), w) {
-                let v = Rows::seg(&b.phi, s, r, c0, c1 - c0);
-                if self.nine {
-                    crate::terms::mu_row::<true, true>(&mut out[c0..c1], &v, hs, t);
-                } else {
-                    crate::terms::mu_row::<false, true>(&mut out[c0..c1], &v, hs, t);
-                }
-            }
+        // in the box's own buffers: the step refills the ghosts of phi; mu exactly as the
+        // Euler step computes it, so that the step can reuse it bit for bit
+        fill_ghosts(&mut b.phi, geo, geo.x_edge(), geo.y_edges(b.oy));
+        if self.nine {
+            crate::integrate::euler::ch_mu::<true>(b, geo, &self.terms, h);
+        } else {
+            crate::integrate::euler::ch_mu::<false>(b, geo, &self.terms, h);
         }
-        fill_ghosts(&mut b.mu, geo, xe, ye);
         // the Euler step of this same state reuses this mu instead of computing it again
         b.mu_fresh = keep_mu;
         let n = w * hh;
@@ -576,7 +560,6 @@ impl Stokes {
         }
     }
 
-    /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`).
     /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`);
     /// `keep_mu`: the boxes' `mu` stays marked as the step's own (a solve of the stepping, not
     /// a diagnostic).
@@ -702,7 +685,7 @@ impl FlowProvider for Stokes {
         true
     }
     fn wants_box_phase(&self, on: bool) -> bool {
-        !(self.solved_on == Some(on) && self.age < self.every as u64)
+        self.due(on)
     }
     fn box_phase(&self, b: &mut Subdomain, geo: &Geom, h: &HRows) {
         if !b.frozen {
@@ -738,7 +721,7 @@ impl FlowProvider for Stokes {
     ) -> Result<()> {
         // solved at the first step, every `flow_every` steps, and at once when the drive
         // changes (relaxation to drive, a new Pe); the schedule is part of the checkpoint
-        if !self.wants_box_phase(on) {
+        if !self.due(on) {
             self.age += 1;
             return Ok(());
         }

@@ -6,9 +6,28 @@
 use super::{Coeffs, Window};
 use crate::fields::HRows;
 use crate::params::Dynamics;
+use crate::stencil::UniformBox;
 use crate::stencil::{BoxAdv, RowAdv, Rows};
 use crate::subdomain::{fill_ghosts, Geom, Subdomain, PAD};
-use crate::terms::{g_area, mu_row, AreaSums};
+use crate::terms::{g_area, mu_row, AreaSums, Terms};
+
+/// The Cahn–Hilliard mu of box `b` (phi ghosts filled) into `b.mu`, ghosts filled: the one
+/// computation of the Euler step, also run by a flow solve that needs mu for its force (the step
+/// then reuses it, `mu_fresh`).
+#[inline(always)]
+pub(crate) fn ch_mu<const NINE: bool>(b: &mut Subdomain, geo: &Geom, t: &Terms, hg: &HRows) {
+    // without SUMS the advection operator is not read
+    let unused = UniformBox::<false> {
+        v: &[],
+        closed: false,
+    };
+    if b.alone {
+        chem_pot::<NINE, false, false, _>(b, geo, t, unused, hg);
+    } else {
+        chem_pot::<NINE, true, false, _>(b, geo, t, unused, hg);
+    }
+    fill_ghosts(&mut b.mu, geo, geo.x_edge(), geo.y_edges(b.oy));
+}
 
 /// mu on the interior of `b` (phi ghosts filled) into `b.mu`; with `SUMS`, also the box sums
 /// of the Allen–Cahn area terms. `OVL = false` drops the overlap term and does not read h:
@@ -17,13 +36,12 @@ use crate::terms::{g_area, mu_row, AreaSums};
 fn chem_pot<const NINE: bool, const OVL: bool, const SUMS: bool, A: BoxAdv>(
     b: &mut Subdomain,
     geo: &Geom,
-    k: &Coeffs,
+    t: &Terms,
     adv: A,
     hg: &HRows,
 ) -> AreaSums {
     let s = geo.stride();
     let w = geo.w;
-    let t = &k.terms;
     let mut sums = AreaSums::default();
     let win = Window::of(b, geo);
     let (phi, mu) = (&b.phi, &mut b.mu);
@@ -124,24 +142,18 @@ pub(crate) fn step<const NINE: bool, A: BoxAdv>(
     let ye = geo.y_edges(b.oy);
     fill_ghosts(&mut b.phi, geo, xe, ye);
     match k.dynamics {
-        Dynamics::CahnHilliard if b.mu_fresh => {
-            // mu of this state and this h, ghosts filled, by the flow solve's force gather
-            update_ch::<NINE, A>(b, geo, k, adv);
-        }
         Dynamics::CahnHilliard => {
-            if b.alone {
-                chem_pot::<NINE, false, false, A>(b, geo, k, adv, hg);
-            } else {
-                chem_pot::<NINE, true, false, A>(b, geo, k, adv, hg);
+            // unless a flow solve's force gather left mu of this state and this h
+            if !b.mu_fresh {
+                ch_mu::<NINE>(b, geo, &k.terms, hg);
             }
-            fill_ghosts(&mut b.mu, geo, xe, ye);
             update_ch::<NINE, A>(b, geo, k, adv);
         }
         Dynamics::AllenCahn => {
             let sums = if b.alone {
-                chem_pot::<NINE, false, true, A>(b, geo, k, adv, hg)
+                chem_pot::<NINE, false, true, A>(b, geo, &k.terms, adv, hg)
             } else {
-                chem_pot::<NINE, true, true, A>(b, geo, k, adv, hg)
+                chem_pot::<NINE, true, true, A>(b, geo, &k.terms, adv, hg)
             };
             update_ac::<A>(b, geo, k, adv, sums);
         }
