@@ -17,6 +17,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 import rustdrops
+from conftest import whole_and_resumed
 from rustdrops.cli import main
 from rustdrops.errors import ConfigError
 from rustdrops.observers import Sample
@@ -183,19 +184,11 @@ def test_stokes_snapshot_stores_the_stream_function_of_its_time(runs: dict[str, 
 
 def test_stokes_snapshots_with_psi_resume_to_the_same_bytes(tmp_path: Path) -> None:
     cfg = _cfg(flow="stokes", eta=50.0, checkpoint_every=8)
-    rustdrops.run(cfg, tmp_path / "whole")
-
-    def stop(done: int, total: int) -> None:
-        if done == 5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        rustdrops.run(cfg, tmp_path / "part", on_sample=stop)
-    rustdrops.run(cfg, tmp_path / "part", resume=True)
-    a = (tmp_path / "whole" / "snapshots.parquet").read_bytes()
-    b = (tmp_path / "part" / "snapshots.parquet").read_bytes()
+    whole, part = whole_and_resumed(cfg, tmp_path)
+    a = (whole / "snapshots.parquet").read_bytes()
+    b = (part / "snapshots.parquet").read_bytes()
     assert a == b
-    assert "psi" in pq.read_schema(tmp_path / "whole" / "snapshots.parquet").names
+    assert "psi" in pq.read_schema(whole / "snapshots.parquet").names
 
 
 # ----------------------------------------------------------------------------- imposed psi

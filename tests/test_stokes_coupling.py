@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import rustdrops
 import rustdrops.flow
+from conftest import whole_and_resumed
 from rustdrops.errors import ConfigError
 
 
@@ -95,18 +96,10 @@ def test_stokes_run_resumes_to_the_same_bytes(tmp_path, flow_every: int) -> None
                            Pe=10.0, flow="stokes", eta=50.0, checkpoint_every=8, flush_every=2,
                            flow_every=flow_every)
     assert round(cfg.sample_every / cfg.dt_) == 8
-    rustdrops.run(cfg, tmp_path / "whole")
-
-    def stop(done: int, total: int) -> None:
-        if done == 5:
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        rustdrops.run(cfg, tmp_path / "part", on_sample=stop)
-    rustdrops.run(cfg, tmp_path / "part", resume=True)
+    whole, part = whole_and_resumed(cfg, tmp_path)
     for k in ("trajectory", "profiles"):
-        a = pq.read_table(tmp_path / "whole" / f"{k}.parquet")
-        b = pq.read_table(tmp_path / "part" / f"{k}.parquet")
+        a = pq.read_table(whole / f"{k}.parquet")
+        b = pq.read_table(part / f"{k}.parquet")
         assert a.equals(b), k
 
 

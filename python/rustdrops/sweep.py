@@ -625,6 +625,12 @@ def _hours(s: float) -> str:
     return f"{s:.0f} s" if s < 600 else f"{s / 3600:.3g} h"
 
 
+def worker_config(spec: SweepSpec, p: Point) -> Config:
+    """The config a sweep worker runs for point ``p``: one single-threaded simulation per
+    worker, unless the sweep file sweeps ``threads`` itself."""
+    return p.config if "threads" in spec.sweep else p.config.replace(threads=1)
+
+
 def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
             rate: float | None = None, log: Callable[[str], None] = print,
             measure: Callable[[Config], StepCost] | None = None,
@@ -656,15 +662,12 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
     else:
         n = os.cpu_count() or 1
 
-    def worker_cfg(p: Point) -> Config:
-        return p.config if "threads" in spec.sweep else p.config.replace(threads=1)
-
     classes: dict[Any, dict[str, Any]] = {}
     member: dict[str, int] = {}
     t_measure = time.perf_counter()
     if rate is None:
         for p in todo:
-            cfg = worker_cfg(p)
+            cfg = worker_config(spec, p)
             key = cost_key(cfg)
             if key not in classes:
                 classes[key] = {"class": len(classes), "label": cost_label(cfg),
@@ -784,8 +787,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     try:
         futs = {}
         for p in todo:
-            # one single-threaded simulation per worker unless the sweep file says otherwise
-            cfg = p.config if "threads" in spec.sweep else p.config.replace(threads=1)
+            cfg = worker_config(spec, p)
             f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
                               spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False)
             futs[f] = p
