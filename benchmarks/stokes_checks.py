@@ -7,10 +7,12 @@
    process, interleaved), and the flow part's share.
 
     python benchmarks/stokes_checks.py > benchmarks/results/stokes_checks.txt
+    python benchmarks/stokes_checks.py spurious    # item 1 alone, over 1e5 time units
 """
 
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -28,8 +30,10 @@ def spurious(eta: float, T: float) -> None:
     s.advance(T)
     ux1, uy1 = s.velocity()
     x1 = s.observe().to_pylist()[0]
+    u0 = max(np.abs(ux).max(), np.abs(uy).max())
     u = max(np.abs(ux1).max(), np.abs(uy1).max())
-    print(f"spurious flow, eta = {eta:g}: max|u| = {u:.3e} = {u * eta / sigma:.3e} sigma/eta; "
+    print(f"spurious flow, eta = {eta:g}: max|u| = {u0 * eta / sigma:.3e} sigma/eta after the "
+          f"relaxation, {u:.3e} = {u * eta / sigma:.3e} sigma/eta at the end; "
           f"droplet moved ({x1['x'] - x0['x']:+.2e}, {x1['y'] - x0['y']:+.2e}) sites in "
           f"{T:g} time units (centroid, relaxed for 2000 first)")
 
@@ -70,7 +74,9 @@ def cost(L: int, rounds: int = 3, units: float = 50.0) -> None:
 
 def main() -> None:
     for eta in (50.0, 680.0):
-        spurious(eta, 1e4)
+        spurious(eta, 1e5)
+    if sys.argv[1:] == ["spurious"]:
+        return
     for L in (128, 256):
         cost(L)
     for frozen in (False, True):

@@ -134,3 +134,25 @@ def test_a_too_fast_solved_flow_stops_with_a_clear_error(tmp_path) -> None:  # t
         rustdrops.run(cfg, tmp_path / "fast")
     # the run keeps what it computed and says why it stopped
     assert "fluid speed" in (tmp_path / "fast" / "error.txt").read_text()
+
+
+def test_a_relaxed_droplet_at_rest_drives_only_a_small_spurious_flow() -> None:
+    """Issue 11 item 7: max|u| of a relaxed droplet at rest against sigma / eta, and its
+    centroid over 1e5 time units (benchmarks/stokes_checks.py: 2.0e-4 sigma/eta after the
+    relaxation, decaying to ~1e-12; it moves < 1e-14 sites)."""
+    cfg = rustdrops.Config(L=48, centers=[(24.0, 24.0)], Pe=0.0, flow="stokes", t_relax=2000)
+    s = rustdrops.Simulation(cfg)
+    s.relax()
+    sigma_over_eta = s.derived()["sigma"] / cfg.eta
+
+    def umax() -> float:
+        ux, uy = s.velocity()
+        return float(max(np.abs(ux).max(), np.abs(uy).max()))
+
+    u0 = umax()
+    assert 0 < u0 < 1e-3 * sigma_over_eta
+    x0 = s.observe().to_pylist()[0]
+    s.advance(1e5)
+    x1 = s.observe().to_pylist()[0]
+    assert umax() < 1e-2 * u0
+    assert abs(x1["x"] - x0["x"]) < 1e-10 and abs(x1["y"] - x0["y"]) < 1e-10
