@@ -198,7 +198,7 @@ def hmax(sim: rustdrops.Simulation) -> float:
 
 def effective_bound(cfg: rustdrops.Config, h: float) -> float:
     """The explicit-Euler CH bound with the overlap stiffness 2 eps h instead of 8 eps."""
-    lam = 8.0 if cfg.laplacian == "5pt" else 16.0 / 3.0
+    lam = 8.0 if cfg.laplacian_ == "5pt" else 16.0 / 3.0
     return 2.0 / (cfg.M * lam * (2 * cfg.alpha + 2 * cfg.eps * h + cfg.kappa * lam))
 
 

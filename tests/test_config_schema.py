@@ -40,8 +40,8 @@ def test_groups() -> None:
     assert group_keys("physics") == ("L", "Lx", "R", "xi", "eps", "M", "d", "Pe",
                                      "packing_fraction", "dynamics", "area_constraint", "mu_area",
                                      "flow", "eta", "friction")
-    assert group_keys("numerics") == ("dt", "L_sub", "subdomain_bc", "laplacian", "advection",
-                                      "integrator", "flow_every", "target_error")
+    assert group_keys("numerics") == ("numerics", "dt", "L_sub", "subdomain_bc", "laplacian",
+                                      "advection", "integrator", "flow_every", "target_error")
     assert group_keys("run_control") == ("t_relax", "t_sim", "sample_every", "seed", "centers",
                                          "frozen", "threads", "check_every")
     assert group_keys("outputs") == ("overlap_every", "overlap_dy", "snapshot_every",
@@ -49,7 +49,8 @@ def test_groups() -> None:
     assert sum(len(group_keys(g)) for g in GROUPS) == len(SCHEMA)
     c = Config(d=0.1, threads=2)
     assert c.physics.d == 0.1 and c.run_control.threads == 2
-    assert c.numerics.keys() == group_keys("numerics")
+    assert c.group("numerics").keys() == group_keys("numerics")
+    assert c.numerics == "paper"  # the key of that name, not the group
     assert c.outputs.as_dict()["flush_every"] == 100
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.physics.d = 0.2

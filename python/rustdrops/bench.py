@@ -27,6 +27,13 @@ Figures (per scene and thread count):
   ``flow_over_field`` is their ratio (issue 11 asks <= 0.5), and ``overhead_vs_imposed`` =
   (stokes step - imposed step) / imposed step, the whole price of the coupling (the general
   flux-form advection included).
+* ``numerics = "fast"`` beside the config's own numerics (``numerics = "paper"`` unless set):
+  the same relaxed scene is also stepped with the fast set's dt and Laplacian (a twin loaded
+  from the same state, interleaved in the same repeats, the same simulated time per repeat):
+  ``fast_dt``, ``fast_laplacian``, ``fast_sups`` (its site-updates per second),
+  ``fast_s_per_unit`` and ``fast_speedup`` = engine_s_per_unit / fast_s_per_unit, the
+  time-to-solution gain (the errors it costs: docs/performance.md). Skipped (None) when the
+  config already resolves to the fast set's dt and Laplacian.
 """
 
 from __future__ import annotations
@@ -91,6 +98,14 @@ class BenchRow:
     field_s_per_step: float | None = None
     flow_over_field: float | None = None
     overhead_vs_imposed: float | None = None
+    numerics: str = "paper"
+    laplacian: str = "5pt"
+    fast_dt: float | None = None
+    fast_laplacian: str | None = None
+    fast_sups: float | None = None
+    fast_s_per_unit: float | None = None
+    fast_speedup: float | None = None
+    fast_times: list[float] | None = None
 
 
 def bench_config(L: int, threads: int, **overrides: Any) -> Config:
@@ -125,11 +140,12 @@ def run_bench(
     warm_units: float = 5.0,
     overrides: dict[str, Any] | None = None,
     log: Any = None,
+    fast: bool = True,
 ) -> list[BenchRow]:
     """Benchmark each L on each thread count; engine and reference kernel are interleaved
     ``repeats`` times and the medians reported (the machine may be shared). ``numpy``: also
     time the NumPy baseline (skipped, with a line to ``log``, when :func:`load_numpy_baseline`
-    finds no source checkout)."""
+    finds no source checkout). ``fast``: also time ``numerics = "fast"`` from the same state."""
     rows: list[BenchRow] = []
     baseline = load_numpy_baseline() if numpy else None
     if numpy and baseline is None and log is not None:
@@ -139,8 +155,8 @@ def run_bench(
         for th in threads:
             cfg = bench_config(L, th, **(overrides or {}))
             sim = Simulation(cfg)
-            sim.relax(warm_units)  # leave the sharp initial discs
             dt = cfg.dt_
+            sim.relax(max(1, round(warm_units / dt)) * dt)  # leave the sharp initial discs
             steps = max(1, round(units / dt))
             bh, bw = sim.box_shape
             n = sim.n
@@ -156,6 +172,12 @@ def run_bench(
             if cfg.flow != "imposed":
                 twin = Simulation(cfg.replace(flow="imposed"))
                 twin.load_fields(sim.state_bytes())
+            fast_sim, fast_steps, fast_t = None, 0, []
+            fcfg = cfg.replace(numerics="fast")
+            if fast and (fcfg.dt_, fcfg.laplacian_) != (cfg.dt_, cfg.laplacian_):
+                fast_sim = Simulation(fcfg)
+                fast_sim.load_fields(sim.state_bytes())
+                fast_steps = max(1, round(steps * dt / fcfg.dt_))
             for _ in range(repeats):
                 f0 = sim.flow_seconds
                 c0, t0 = time.process_time(), time.perf_counter()
@@ -167,6 +189,10 @@ def run_bench(
                     t0 = time.perf_counter()
                     twin.step(steps)
                     i_t.append(time.perf_counter() - t0)
+                if fast_sim is not None:
+                    t0 = time.perf_counter()
+                    fast_sim.step(fast_steps)
+                    fast_t.append(time.perf_counter() - t0)
                 c0 = time.process_time()
                 r_t.append(_rustdrops.reference_kernel_seconds(n, bw, bh, steps, th))
                 r_c.append(time.process_time() - c0)
@@ -186,7 +212,15 @@ def run_bench(
                 ref_cpu_sups=sites / statistics.median(r_c),
                 repeats=repeats, engine_times=e_t, ref_times=r_t,
                 flow=cfg.flow, flow_every=cfg.flow_every_, s_per_step=te / steps,
+                numerics=cfg.numerics, laplacian=cfg.laplacian_,
             )
+            if fast_sim is not None:
+                tf = statistics.median(fast_t)
+                row.fast_dt, row.fast_laplacian = fcfg.dt_, fcfg.laplacian_
+                row.fast_sups = n * bw * bh * fast_steps / tf
+                row.fast_s_per_unit = tf / (fast_steps * fcfg.dt_)
+                row.fast_speedup = spu / row.fast_s_per_unit
+                row.fast_times = fast_t
             if twin is not None:
                 # the medians of the per-repeat splits (each repeat's flow and rest together)
                 fl = statistics.median(f_t) / steps
@@ -217,6 +251,11 @@ def format_row(r: BenchRow) -> str:
                  f", phase field {r.field_s_per_step:.3e} s/step, flow/field "
                  f"{r.flow_over_field:.2f}; imposed {r.imposed_s_per_step:.3e} s/step, "
                  f"stokes/imposed - 1 = {r.overhead_vs_imposed:+.2f}")
+    if r.fast_speedup is not None:
+        line += (f"\n      numerics = fast ({r.fast_laplacian}, dt {r.fast_dt:g}): "
+                 f"{r.fast_sups:.3e} sup/s, {r.fast_s_per_unit:.4g} s/unit, "
+                 f"{r.fast_speedup:.2f}x the time to solution of numerics = {r.numerics} "
+                 f"({r.laplacian}, dt {r.dt:g})")
     return line
 
 
@@ -228,7 +267,7 @@ def stability_report(cfg: Config) -> dict[str, Any]:
     """Explicit-Euler stability bounds for a config: its own stencil and dynamics, plus the
     other stencil and dynamics for comparison (same parameters otherwise)."""
     params = cfg.engine_params()
-    out: dict[str, Any] = {"dt": cfg.dt_, "dynamics": cfg.dynamics, "laplacian": cfg.laplacian,
+    out: dict[str, Any] = {"dt": cfg.dt_, "dynamics": cfg.dynamics, "laplacian": cfg.laplacian_,
                            "dt_bound": _rustdrops.stability_bound(params)}
     out["margin"] = out["dt_bound"] / cfg.dt_
     table = {}

@@ -21,8 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "a tight reference kernel (one explicit Cahn-Hilliard update given h) on the same boxes "
         "and the engine's fraction of it, and the time per unit of a straightforward full-grid "
         "NumPy implementation of the same equations (benchmarks/numpy_baseline.py; needs a "
-        "source checkout) with the speed-up over it. Engine and reference are interleaved "
-        "--repeat times and medians reported.",
+        "source checkout) with the speed-up over it, and numerics = \"fast\" (9-point Laplacian "
+        "at 0.9 of its dt bound) from the same state beside the config's own numerics. Engine, "
+        "fast twin and reference are interleaved --repeat times and medians reported.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--L", dest="sizes", type=int, nargs="+", default=[128, 256, 512],
@@ -37,6 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="NumPy steps at most this many droplets and scales by N/k (default 64)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config key of every scene (e.g. --set laplacian=9pt)")
+    p.add_argument("--no-fast", action="store_true",
+                   help='skip the numerics = "fast" twin (by default it is timed beside the '
+                   "config's own numerics, from the same state)")
     p.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     p.set_defaults(func=_bench)
 
@@ -71,7 +75,7 @@ def _bench(args: argparse.Namespace) -> int:
     rows = run_bench(
         sizes=tuple(args.sizes), threads=tuple(args.threads), units=args.units,
         repeats=args.repeat, numpy=not args.no_numpy,
-        numpy_max_droplets=args.numpy_max_droplets, overrides=overrides,
+        numpy_max_droplets=args.numpy_max_droplets, overrides=overrides, fast=not args.no_fast,
         log=lambda line: (print(line), sys.stdout.flush()),
     )
     if args.json is not None:

@@ -180,9 +180,8 @@ class _ConfigBase:
     def physics(self) -> _Group:
         return self.group("physics")
 
-    @property
-    def numerics(self) -> _Group:
-        return self.group("numerics")
+    # the numerics group is ``cfg.group("numerics")``: ``cfg.numerics`` is the key of that name
+    # ("paper" or "fast", issue 12), which took the attribute
 
     @property
     def run_control(self) -> _Group:

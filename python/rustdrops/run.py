@@ -166,12 +166,16 @@ def run(
 
     bar = Progress(cfg.t_relax + cfg.t_sim, "rustdrops run", progress if progress else False)
     if done == 0 and sim.t == 0 and sim._e.relax_steps == 0 and cfg.t_relax > 0:
-        # relax in slices so the progress bar moves
-        n_sl = max(1, min(100, int(cfg.t_relax // max(cfg.sample_every, 1))))
-        sl = cfg.t_relax / n_sl
+        # relax in slices of whole steps so the progress bar moves
+        dt = float(sim.config.dt_)
+        total = round(cfg.t_relax / dt)
+        n_sl = max(1, min(100, total, int(cfg.t_relax // max(cfg.sample_every, 1))))
+        done_steps = 0
         for k in range(n_sl):
-            sim.relax(sl)
-            bar.update((k + 1) * sl)
+            n = total // n_sl + (1 if k < total % n_sl else 0)
+            sim.relax(n * dt)
+            done_steps += n
+            bar.update(done_steps * dt)
     if cfg.target_error is not None and choice is None:
         choice = select_dt(sim, run_cfg, cfg.target_error)
         chosen = Simulation(run_cfg.replace(dt=choice.dt))

@@ -351,12 +351,13 @@ def cost_key(cfg: Config) -> tuple[tuple[str, Any], ...]:
     them), ``packing_fraction`` and ``centers`` (kept as the droplet count N), ``overlap_every``
     and ``snapshot_every`` (kept as on/off: a sample's own cost is measured), and what a
     dynamics or flow model ignores (the area constraint under Cahn-Hilliard, ``friction`` and
-    ``flow_every`` under the imposed flow)."""
+    ``flow_every`` under the imposed flow); ``numerics`` is kept as what it resolves to (dt and
+    ``laplacian``)."""
     d = cfg.to_dict()
     for k in ("Pe", "seed", "d", "eps", "M", "eta", "mu_area", "target_error", "t_relax",
               "t_sim", "sample_every", "checkpoint_every", "flush_every", "packing_fraction",
               "centers", "overlap_every", "snapshot_every", "overlap_dy", "L_sub", "dt", "Lx",
-              "flow_every"):
+              "flow_every", "numerics", "laplacian"):
         d.pop(k, None)
     if cfg.dynamics == "cahn-hilliard":
         d.pop("area_constraint", None)
@@ -365,6 +366,7 @@ def cost_key(cfg: Config) -> tuple[tuple[str, Any], ...]:
     else:
         d["flow_every"] = int(cfg.flow_every_)
     d.update(N=int(cfg.n_droplets), L_sub=int(cfg.L_sub_), dt=_run_dt(cfg), Lx=int(cfg.Lx_),
+             laplacian=cfg.laplacian_,
              overlap=bool(cfg.overlap_every_ // cfg.sample_every),
              snapshots=bool(cfg.snapshot_every_ // cfg.sample_every))
     d["frozen"] = len(cfg.frozen)
@@ -374,7 +376,7 @@ def cost_key(cfg: Config) -> tuple[tuple[str, Any], ...]:
 def cost_label(cfg: Config) -> str:
     """A short description of a point's cost class (the keys that usually differ)."""
     s = (f"N={cfg.n_droplets} box={cfg.L_sub_} L={cfg.L}x{cfg.Lx_} dt={_run_dt(cfg):g} "
-         f"{cfg.dynamics} {cfg.integrator} {cfg.laplacian} {cfg.advection} {cfg.flow}")
+         f"{cfg.dynamics} {cfg.integrator} {cfg.laplacian_} {cfg.advection} {cfg.flow}")
     if cfg.flow != "imposed":
         s += f"/{cfg.flow_every_}"
     return s
@@ -437,7 +439,7 @@ class CostProbe:
         self.stride = math.lcm(self.unit, int(self.cfg.flow_every_)
                                if self.cfg.flow != "imposed" else 1)
         self.min_steps = min_steps
-        sim.relax(warm_units)
+        sim.relax(max(1, round(warm_units / dt)) * dt)  # whole steps (dt may be > 1)
         t0 = time.perf_counter()
         sim.relax(self.stride * dt)
         guess = (time.perf_counter() - t0) / self.stride

@@ -96,6 +96,19 @@ choice_enum! {
 }
 
 choice_enum! {
+    /// A named set of numerics defaults (issue 12): every key it sets can still be given.
+    Numerics, key = "numerics" {
+        /// The numerics of the paper and of every study run before issue 12: Table S1's dt,
+        /// the 5-point Laplacian, f64, the automatic boxes.
+        Paper = "paper",
+        /// The measured-best combination (docs/performance.md, "numerics = fast"): the
+        /// 9-point Laplacian at [`fast_dt`], 0.9 of its explicit bound (explicit Euler only;
+        /// other integrators keep the paper's defaults).
+        Fast = "fast",
+    }
+}
+
+choice_enum! {
     /// Spatial stencil of the Laplacian.
     Stencil, key = "laplacian" {
         /// The reference 5-point Laplacian.
@@ -258,6 +271,36 @@ pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f6
     dt
 }
 
+/// Fraction of the explicit bound that `numerics = "fast"` steps at. The bound linearises the
+/// overlap about one neighbour at phi0 (h = 4); the dense scene compresses droplets to
+/// h = 4.2-4.8, so 0.9 of this bound is 0.89-0.92 of the bound with the measured h, where
+/// every measured setting was stable over 1e5 units, and 1.07 of it was not
+/// (benchmarks/results/lever3_9pt.txt).
+pub const FAST_DT_FRACTION: f64 = 0.9;
+
+/// The largest legal step (1/n, or a whole number of time units) at most
+/// [`FAST_DT_FRACTION`] of `bound`.
+pub fn fast_dt(bound: f64) -> f64 {
+    fast_dt_dividing(bound, &[])
+}
+
+/// [`fast_dt`], and above 1 also a divisor of every time in `times` (the sample interval and
+/// the relaxation: a step of 3 cannot land on a sample every 100 units).
+pub fn fast_dt_dividing(bound: f64, times: &[f64]) -> f64 {
+    let cap = FAST_DT_FRACTION * bound;
+    if cap >= 1.0 {
+        let divides = |k: f64| times.iter().all(|t| (t / k).fract() == 0.0);
+        let mut k = cap.floor();
+        while k > 1.0 && !divides(k) {
+            k -= 1.0;
+        }
+        k
+    } else {
+        // smallest n with 1/n <= cap (the epsilon keeps 1/n itself when cap is 1/n to roundoff)
+        1.0 / (1.0 / cap - 1e-9).ceil().max(1.0)
+    }
+}
+
 impl Params {
     /// The paper's Table S1 scene on an L x L channel: every constant default of the schema
     /// (R = 8, xi = 2, eps = 0.05, M = 0.1, d = 0.5, Pe = 2, Cahn–Hilliard, periodic boxes,
@@ -269,6 +312,7 @@ impl Params {
             "L" | "Lx" => Some(Value::Int(l as i64)),
             "dt" => Some(Value::Float(0.5)),
             "L_sub" => Some(Value::Int(32)),
+            "laplacian" => Some(Value::Str("5pt".into())),
             "mu_area" => Some(Value::Float(1.0)),
             "flow_every" => Some(Value::Int(auto_flow_every(680.0) as i64)),
             _ => None,
@@ -1052,11 +1096,21 @@ pub const SCHEMA: &[ParamSpec] = &[
     },
     // ------------------------------------------------------------------ numerics
     ParamSpec {
+        name: "numerics",
+        group: Group::Numerics,
+        kind: Kind::Choice(Numerics::NAMES),
+        default: Default::Str("paper"),
+        range: ANY,
+        doc: "defaults of dt and laplacian: the paper's, or the measured-fast set (docs/performance.md)",
+        engine: false,
+    },
+    ParamSpec {
         name: "dt",
         group: Group::Numerics,
         kind: Kind::Float,
         default: Default::Derived(
-            "Table S1 where d is tabulated and stable, else the largest stable power of two",
+            "Table S1 where d is tabulated and stable, else the largest stable power of two; \
+             numerics = fast: the largest 1/n or whole number <= 0.9 of the explicit bound",
         ),
         range: POSITIVE,
         doc: "time step (1/n or a whole number of time units)",
@@ -1084,7 +1138,7 @@ pub const SCHEMA: &[ParamSpec] = &[
         name: "laplacian",
         group: Group::Numerics,
         kind: Kind::Choice(Stencil::NAMES),
-        default: Default::Str("5pt"),
+        default: Default::Derived("5pt; 9pt under numerics = fast with integrator = euler"),
         range: ANY,
         doc: "Laplacian stencil",
         engine: true,
@@ -1640,7 +1694,14 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
         float("Pe"),
     );
     let dynamics = Dynamics::parse(at("dynamics").as_str().unwrap_or(""))?;
-    let laplacian = Stencil::parse(at("laplacian").as_str().unwrap_or(""))?;
+    let numerics = Numerics::parse(at("numerics").as_str().unwrap_or(""))?;
+    let euler = Integrator::parse(at("integrator").as_str().unwrap_or(""))? == Integrator::Euler;
+    let fast = numerics == Numerics::Fast && euler;
+    let laplacian = match at("laplacian").as_str() {
+        Some(s) => Stencil::parse(s)?,
+        None if fast => Stencil::Nine,
+        None => Stencil::Five,
+    };
     let mut resolved = values.clone();
     for (name, v) in resolved.iter_mut() {
         if !v.is_none() {
@@ -1648,7 +1709,16 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
         }
         *v = match *name {
             "Lx" => Value::Int(l),
+            "dt" if fast => {
+                let (alpha, lam) = (eps / d, laplacian.lam_max());
+                let kappa = alpha * xi * xi / 2.0;
+                Value::Float(fast_dt_dividing(
+                    stability_bound(dynamics, alpha, kappa, eps, m, lam),
+                    &[sample_every as f64, float("t_relax")],
+                ))
+            }
             "dt" => Value::Float(default_dt(d, dynamics, eps, xi, m, laplacian.lam_max())),
+            "laplacian" => Value::Str(laplacian.name().into()),
             "L_sub" => Value::Int(auto_l_sub(r, xi, pe * d) as i64),
             "flow_every" => Value::Int(auto_flow_every(float("eta")) as i64),
             "mu_area" => Value::Float(2000.0 * (eps / d)),
@@ -1663,6 +1733,31 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
             .map(|(_, v)| v.clone())
     };
     let params = Params::from_values(&lookup)?;
+    if params.dt > 1.0 {
+        // whole steps only: above 1 a step that does not divide them would move the samples
+        // (or shorten the relaxation) without saying so
+        let t_relax = float("t_relax");
+        for (key, t, shown) in [
+            (
+                "sample_every",
+                sample_every as f64,
+                sample_every.to_string(),
+            ),
+            ("t_relax", t_relax, py_float(t_relax)),
+        ] {
+            // (only what the run does: no samples when t_sim = 0)
+            if (t / params.dt).fract() != 0.0 && (key == "t_relax" || t_sim > 0.0) {
+                return Err(Error::config(
+                    "dt",
+                    format!(
+                        "above 1 it must divide {key} = {shown} (whole steps between samples and \
+                         in the relaxation), got {}",
+                        py_float(params.dt)
+                    ),
+                ));
+            }
+        }
+    }
     let n_droplets = match &centers {
         Some(c) => c.len(),
         None => crate::sim::n_for_packing(&params, float("packing_fraction")),
@@ -1739,6 +1834,133 @@ mod tests {
             assert_eq!(Integrator::parse(n).unwrap(), Integrator::ALL[i]);
             assert_eq!(Integrator::ALL[i].name(), *n);
         }
+    }
+
+    #[test]
+    fn numerics_fast_sets_the_9pt_stencil_at_0p9_of_its_bound_and_keys_override_it() {
+        let get = |kv: &[(&str, Value)]| resolve(&items(kv)).unwrap();
+        let s = |t: &str| Value::Str(t.into());
+        // the paper's numerics: unchanged (Table S1's dt, 5pt)
+        for (d, dt) in [
+            (0.05, 0.125),
+            (0.1, 0.25),
+            (0.5, 0.5),
+            (1.0, 1.0),
+            (3.0, 1.0),
+        ] {
+            let r = get(&[("d", Value::Float(d))]);
+            assert_eq!(r.get("laplacian"), &s("5pt"), "d = {d}");
+            assert_eq!(r.params.dt, dt, "d = {d}");
+        }
+        // fast: the bounds 2 / (M lam (2 alpha + 8 eps + kappa lam)) with lam = 16/3 are 0.287,
+        // 0.557, 2.25, 3.63, 5.23, 6.14 at these d; 0.9 of them rounded down to 1/n or whole
+        // (at d = 1, 3 fits but does not divide the default sample_every = 100: 2)
+        for (d, dt) in [
+            (0.05, 0.25),
+            (0.1, 0.5),
+            (0.5, 2.0),
+            (1.0, 2.0),
+            (2.0, 4.0),
+            (3.0, 5.0),
+        ] {
+            let r = get(&[("d", Value::Float(d)), ("numerics", s("fast"))]);
+            assert_eq!(r.params.laplacian, Stencil::Nine, "d = {d}");
+            assert_eq!(r.params.dt, dt, "d = {d}");
+            let b = r.params.dt_bound();
+            assert!(dt <= 0.9 * b, "d = {d}: {dt} vs bound {b}");
+            // the next legal step is above 0.9 of the bound
+            let next = if dt >= 1.0 {
+                dt + 1.0
+            } else {
+                1.0 / (1.0 / dt - 1.0)
+            };
+            assert!(
+                d == 1.0 || next > 0.9 * b,
+                "d = {d}: {next} would also fit under {b}"
+            );
+        }
+        // an explicit key overrides the set: the stencil (dt follows its bound), or dt itself
+        let r = get(&[("numerics", s("fast")), ("laplacian", s("5pt"))]);
+        assert_eq!((r.params.laplacian, r.params.dt), (Stencil::Five, 1.0));
+        let r = get(&[("numerics", s("fast")), ("dt", Value::Float(0.25))]);
+        assert_eq!((r.params.laplacian, r.params.dt), (Stencil::Nine, 0.25));
+        // other integrators keep the paper's defaults (imex needs 5pt)
+        let r = get(&[("numerics", s("fast")), ("integrator", s("imex"))]);
+        assert_eq!((r.params.laplacian, r.params.dt), (Stencil::Five, 0.5));
+        // not an engine key: the same Params as giving both keys by hand
+        let a = get(&[("numerics", s("fast"))]).params;
+        let b = get(&[("laplacian", s("9pt")), ("dt", Value::Float(2.0))]).params;
+        assert_eq!(a, b);
+        let e = resolve(&items(&[("numerics", s("quick"))])).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "numerics: got 'quick', allowed: \"paper\", \"fast\""
+        );
+    }
+
+    #[test]
+    fn fast_dt_is_the_largest_legal_step_under_0p9_of_the_bound() {
+        assert_eq!(fast_dt(6.14), 5.0);
+        assert_eq!(fast_dt(1.2), 1.0);
+        assert_eq!(fast_dt(1.0), 0.5);
+        assert_eq!(fast_dt(0.5 / 0.9), 0.5);
+        assert_eq!(fast_dt(0.287), 0.25);
+        assert_eq!(fast_dt(0.136), 1.0 / 9.0);
+        assert_eq!(fast_dt(1e-3), 1.0 / 1112.0);
+        // above 1, a divisor of the sample interval and the relaxation
+        assert_eq!(fast_dt_dividing(3.63, &[100.0, 10000.0]), 2.0);
+        assert_eq!(fast_dt_dividing(3.63, &[30.0, 0.0]), 3.0);
+        assert_eq!(fast_dt_dividing(6.14, &[100.0, 10000.0]), 5.0);
+        assert_eq!(fast_dt_dividing(6.14, &[7.0]), 1.0);
+        assert_eq!(fast_dt_dividing(0.287, &[7.0]), 0.25);
+    }
+
+    #[test]
+    fn a_step_above_1_must_divide_the_sample_interval_and_the_relaxation() {
+        let s = |t: &str| Value::Str(t.into());
+        let r = resolve(&items(&[
+            ("d", Value::Float(1.0)),
+            ("numerics", s("fast")),
+            ("sample_every", Value::Int(100)),
+        ]))
+        .unwrap();
+        assert_eq!(r.params.dt, 2.0, "3 does not divide 100");
+        let r = resolve(&items(&[
+            ("d", Value::Float(1.0)),
+            ("numerics", s("fast")),
+            ("sample_every", Value::Int(30)),
+            ("t_relax", Value::Float(300.0)),
+            ("t_sim", Value::Float(300.0)),
+        ]))
+        .unwrap();
+        assert_eq!(r.params.dt, 3.0);
+        let e = resolve(&items(&[
+            ("d", Value::Float(3.0)),
+            ("dt", Value::Float(3.0)),
+            ("sample_every", Value::Int(100)),
+        ]))
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "dt: above 1 it must divide sample_every = 100 (whole steps between samples and \
+             in the relaxation), got 3.0"
+        );
+        let e = resolve(&items(&[
+            ("d", Value::Float(3.0)),
+            ("dt", Value::Float(2.0)),
+            ("t_relax", Value::Float(5.0)),
+        ]))
+        .unwrap_err();
+        assert!(e.to_string().contains("divide t_relax = 5.0"), "{e}");
+        // a config that never samples (t_sim = 0: the tests' own stepping) is not held to it
+        let r = resolve(&items(&[
+            ("d", Value::Float(3.0)),
+            ("dt", Value::Float(2.0)),
+            ("sample_every", Value::Int(1)),
+            ("t_sim", Value::Float(0.0)),
+            ("t_relax", Value::Float(0.0)),
+        ]));
+        assert!(r.is_ok(), "{r:?}");
     }
 
     #[test]

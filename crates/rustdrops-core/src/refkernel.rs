@@ -82,10 +82,23 @@ fn ref_step_any(b: &mut RefBox, w: usize, hh: usize, vy: &[f64]) {
     std::mem::swap(&mut b.phi, &mut b.next);
 }
 
+/// Steps between restarts from the initial state (untimed): with h fixed, the overlap term
+/// 2 eps p (h - p^2) turns anti-diffusive wherever p grows above its initial value, and the
+/// scene overflows to inf after 50-100 steps; restarting keeps every timed step on finite,
+/// physical values (the speed of the arithmetic does not depend on them, but a benchmark of
+/// garbage is not a benchmark).
+const RESTART_EVERY: usize = 40;
+
 /// Run `steps` reference steps on `n` boxes of `w` x `h` interior sites on a pool of `threads`
 /// threads (0 = rayon's default); returns the wall time in seconds of the stepping alone.
 /// Site-updates per second = n w h steps / seconds.
 pub fn reference_seconds(n: usize, w: usize, h: usize, steps: usize, threads: usize) -> f64 {
+    run_reference(n, w, h, steps, threads).0
+}
+
+/// [`reference_seconds`] and the boxes' largest |phi| at the end (a check that the timed
+/// steps stayed finite).
+fn run_reference(n: usize, w: usize, h: usize, steps: usize, threads: usize) -> (f64, f64) {
     let s = w + 4;
     let len = s * (h + 4);
     let rad = (w.min(h) as f64) / 4.0;
@@ -108,6 +121,7 @@ pub fn reference_seconds(n: usize, w: usize, h: usize, steps: usize, threads: us
             }
         })
         .collect();
+    let start: Vec<Vec<f64>> = boxes.iter().map(|b| b.phi.clone()).collect();
     let vy: Vec<f64> = (0..h).map(|r| 1e-4 * r as f64).collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -116,13 +130,26 @@ pub fn reference_seconds(n: usize, w: usize, h: usize, steps: usize, threads: us
     pool.install(|| {
         // warm-up
         boxes.par_iter_mut().for_each(|b| ref_step(b, w, h, &vy));
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            boxes.par_iter_mut().for_each(|b| ref_step(b, w, h, &vy));
+        let mut elapsed = 0.0;
+        let mut left = steps;
+        while left > 0 {
+            for (b, p) in boxes.iter_mut().zip(&start) {
+                b.phi.copy_from_slice(p);
+            }
+            let chunk = left.min(RESTART_EVERY);
+            let t0 = Instant::now();
+            for _ in 0..chunk {
+                boxes.par_iter_mut().for_each(|b| ref_step(b, w, h, &vy));
+            }
+            elapsed += t0.elapsed().as_secs_f64();
+            left -= chunk;
         }
-        let dt = t0.elapsed().as_secs_f64();
         std::hint::black_box(&boxes);
-        dt
+        let big = boxes
+            .iter()
+            .flat_map(|b| b.phi.iter())
+            .fold(0.0f64, |m, p| if p.is_finite() { m.max(p.abs()) } else { f64::INFINITY });
+        (elapsed, big)
     })
 }
 
@@ -169,5 +196,8 @@ mod tests {
         assert!(b.phi != start);
         assert!(b.phi.iter().all(|p| p.is_finite() && p.abs() < 2.0 * PHI0));
         assert!(reference_seconds(3, 16, 16, 5, 1) > 0.0);
+        // a long timed run stays finite and physical (it restarts every RESTART_EVERY steps)
+        let (t, big) = run_reference(3, 32, 32, 500, 1);
+        assert!(t > 0.0 && big < 2.0 * PHI0, "max |phi| {big}");
     }
 }

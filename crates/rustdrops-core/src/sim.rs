@@ -887,14 +887,34 @@ impl Simulation {
 
     /// Relax for `t` time units at Pe = 0 (does not advance the flow clock).
     pub fn relax(&mut self, t: f64) -> Result<()> {
-        let n = (t / self.params.dt).round() as u64;
+        let n = self.whole_steps("t", t)?;
         self.advance_steps(n, false)
     }
 
     /// Advance `t` time units with the flow on.
     pub fn advance(&mut self, t: f64) -> Result<()> {
-        let n = (t / self.params.dt).round() as u64;
+        let n = self.whole_steps("t", t)?;
         self.advance_steps(n, true)
+    }
+
+    /// The number of steps in `t` time units; an error naming `key` when `t` is not a whole
+    /// number of steps (possible only when dt > 1: silently rounding would change the time).
+    fn whole_steps(&self, key: &str, t: f64) -> Result<u64> {
+        let dt = self.params.dt;
+        let n = (t / dt).round();
+        if !t.is_finite() || t < 0.0 {
+            return Err(Error::config(
+                key,
+                format!("must be finite and >= 0, got {t}"),
+            ));
+        }
+        if (n * dt - t).abs() > 1e-9 * t.max(1.0) {
+            return Err(Error::config(
+                key,
+                format!("must be a whole number of steps of dt = {dt}, got {t}"),
+            ));
+        }
+        Ok(n as u64)
     }
 
     /// Advance a whole number of steps with the flow on.
@@ -1030,7 +1050,7 @@ impl Simulation {
         // velocity window: one time unit, or one step when dt > 1
         let win_steps = per.max(1);
         let win_t = win_steps as f64 * self.params.dt;
-        let every_steps = (spec.every as f64 / self.params.dt).round() as u64;
+        let every_steps = self.whole_steps("sample_every", spec.every as f64)?;
         if every_steps < win_steps {
             return Err(Error::config(
                 "sample_every",
