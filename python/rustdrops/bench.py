@@ -32,7 +32,8 @@ Figures (per scene and thread count):
   from the same state, interleaved in the same repeats, the same simulated time per repeat):
   ``fast_dt``, ``fast_laplacian``, ``fast_sups`` (its site-updates per second),
   ``fast_s_per_unit`` and ``fast_speedup`` = engine_s_per_unit / fast_s_per_unit, the
-  time-to-solution gain (the errors it costs: docs/performance.md). Skipped (None) when the
+  time-to-solution gain (the errors it costs: docs/performance.md), and under stokes
+  ``fast_flow_over_field``, the fast twin's own flow/field split. Skipped (None) when the
   config already resolves to the fast set's dt and Laplacian.
 """
 
@@ -106,6 +107,7 @@ class BenchRow:
     fast_s_per_unit: float | None = None
     fast_speedup: float | None = None
     fast_times: list[float] | None = None
+    fast_flow_over_field: float | None = None
 
 
 def bench_config(L: int, threads: int, **overrides: Any) -> Config:
@@ -172,7 +174,7 @@ def run_bench(
             if cfg.flow != "imposed":
                 twin = Simulation(cfg.replace(flow="imposed"))
                 twin.load_fields(sim.state_bytes())
-            fast_sim, fast_steps, fast_t = None, 0, []
+            fast_sim, fast_steps, fast_t, fast_f = None, 0, [], []
             fcfg = cfg.replace(numerics="fast")
             if fast and (fcfg.dt_, fcfg.laplacian_) != (cfg.dt_, cfg.laplacian_):
                 fast_sim = Simulation(fcfg)
@@ -190,9 +192,11 @@ def run_bench(
                     twin.step(steps)
                     i_t.append(time.perf_counter() - t0)
                 if fast_sim is not None:
+                    f0 = fast_sim.flow_seconds
                     t0 = time.perf_counter()
                     fast_sim.step(fast_steps)
                     fast_t.append(time.perf_counter() - t0)
+                    fast_f.append(fast_sim.flow_seconds - f0)
                 c0 = time.process_time()
                 r_t.append(_rustdrops.reference_kernel_seconds(n, bw, bh, steps, th))
                 r_c.append(time.process_time() - c0)
@@ -221,6 +225,10 @@ def run_bench(
                 row.fast_s_per_unit = tf / (fast_steps * fcfg.dt_)
                 row.fast_speedup = spu / row.fast_s_per_unit
                 row.fast_times = fast_t
+                if cfg.flow != "imposed":
+                    ff = statistics.median(fast_f)
+                    rest = statistics.median(t - f for t, f in zip(fast_t, fast_f, strict=True))
+                    row.fast_flow_over_field = ff / rest
             if twin is not None:
                 # the medians of the per-repeat splits (each repeat's flow and rest together)
                 fl = statistics.median(f_t) / steps
@@ -256,6 +264,8 @@ def format_row(r: BenchRow) -> str:
                  f"{r.fast_sups:.3e} sup/s, {r.fast_s_per_unit:.4g} s/unit, "
                  f"{r.fast_speedup:.2f}x the time to solution of numerics = {r.numerics} "
                  f"({r.laplacian}, dt {r.dt:g})")
+        if r.fast_flow_over_field is not None:
+            line += f"; its flow/field {r.fast_flow_over_field:.2f}"
     return line
 
 
