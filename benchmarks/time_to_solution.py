@@ -98,10 +98,20 @@ def sample(args: argparse.Namespace) -> None:
     run_sweep(spec, out, workers=1, log=lambda s: print(s, flush=True))
     wall = time.perf_counter() - t0
     print(f"# sweep wall {wall:.0f} s ({load()})", flush=True)
+    # the same estimate again now (an empty directory: every point to run), so that a change
+    # of load during the run shows as a change between the two estimates
+    print(f"\n## estimate again after the run ({load()})", flush=True)
+    after = dry_run(spec, Path("/nonexistent"), workers=1, seconds=args.seconds,
+                    log=lambda s: print(s, flush=True) if not s.startswith("  ") else None)
     status = pl.read_parquet(out / "sweep_status.parquet")
-    seconds = {Path(p).relative_to(out.resolve()).as_posix() if Path(p).is_absolute()
-               else Path(p).relative_to(out).as_posix(): s
-               for p, s in zip(status["path"], status["seconds"], strict=True)}
+    def rel(p: str) -> str:  # the status rows name the point's path relative to the sweep
+        q = Path(p)
+        for base in (out.resolve(), out):
+            if q.is_relative_to(base):
+                return q.relative_to(base).as_posix()
+        return q.as_posix()
+
+    seconds = {rel(p): s for p, s in zip(status["path"], status["seconds"], strict=True)}
     rows: list[dict[str, Any]] = []
     for p in expand(spec):
         obs_path = out / p.relpath / "observables.parquet"
@@ -111,14 +121,21 @@ def sample(args: argparse.Namespace) -> None:
         rows.append(dict(point=p.relpath, numerics=p.config.numerics, d=p.config.d,
                          Pe=p.config.Pe, dt=p.config.dt_, laplacian=p.config.laplacian_,
                          estimate_s=e, measured_s=m, measured_over_estimate=m / e,
+                         estimate_after_s=after["estimates"].get(p.relpath, math.nan),
                          **{k: obs.get(k) for k in ("V_par", "gamma2", "Psi_prime", "Psi_L")
                             if k in obs}))
     pl.DataFrame(rows).write_csv(RESULTS / "time_to_solution_sample.csv")
-    print("\n| point | dt | stencil | estimate (s) | measured (s) | measured / estimate |")
-    print("|---|---|---|---|---|---|")
+    print("\n| point | dt | stencil | estimate before (s) | measured (s) | measured / estimate "
+          "| estimate after (s) |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['point']} | {r['dt']:g} | {r['laplacian']} | {r['estimate_s']:.0f} | "
-              f"{r['measured_s']:.0f} | {r['measured_over_estimate']:.2f} |")
+              f"{r['measured_s']:.0f} | {r['measured_over_estimate']:.2f} | "
+              f"{r['estimate_after_s']:.0f} |")
+    tot_e = sum(r["estimate_s"] for r in rows)
+    tot_m = sum(r["measured_s"] for r in rows)
+    print(f"\ntotal: estimate {tot_e:.0f} s, measured {tot_m:.0f} s, measured / estimate "
+          f"{tot_m / tot_e:.2f}; estimate after {after['core_seconds']:.0f} s")
     by = defaultdict(dict)
     for r in rows:
         by[r["d"]][r["numerics"]] = r
