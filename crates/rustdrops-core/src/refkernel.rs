@@ -148,7 +148,13 @@ fn run_reference(n: usize, w: usize, h: usize, steps: usize, threads: usize) -> 
         let big = boxes
             .iter()
             .flat_map(|b| b.phi.iter())
-            .fold(0.0f64, |m, p| if p.is_finite() { m.max(p.abs()) } else { f64::INFINITY });
+            .fold(0.0f64, |m, p| {
+                if p.is_finite() {
+                    m.max(p.abs())
+                } else {
+                    f64::INFINITY
+                }
+            });
         (elapsed, big)
     })
 }
