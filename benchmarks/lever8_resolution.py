@@ -3,8 +3,7 @@ scene at twice the resolution (xi = 4 sites, R = 16, L = 256) is the reference a
 both the paper's numerics and the candidate "fast" numerics (9pt Laplacian near its own dt
 bound, lever 3) of the L = 128 scene are judged.
 
-    PYTHONPATH=/work/h8/python nohup /work/main/.venv/bin/python \
-        benchmarks/lever8_resolution.py --d 3 0.5 0.05 --seeds 0 1 --relax 5000 --T 8000 \
+    python benchmarks/lever8_resolution.py --d 3 0.5 0.05 --seeds 0 1 --relax 5000 --T 8000 \
         --fine9-seeds 0 --out benchmarks/results > benchmarks/results/lever8_resolution.log 2>&1 &
 
 Scaling (every length doubled in lattice units, the time scale kept). The free energy per
@@ -63,21 +62,23 @@ import csv
 import math
 import os
 import struct
+import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import polars as pl
-import pyarrow as pa
 import rustdrops
-from rustdrops.errors import SimulationError
-from rustdrops.observables import (
-    axis_ratio,
-    excess_kurtosis,
-    neighbour_observables,
-    trajectory_from_frame,
+
+# the run and the observables are lever 3's, unchanged (as lever4_boxes.py uses them)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lever3_9pt import (  # noqa: E402
+    KEYS_ABS,
+    KEYS_REL,
+    body_areas,
+    fmt,
+    observables,
+    run_window,
 )
 
 PHI0 = 2.0
@@ -174,103 +175,6 @@ def upsampled_state(coarse: rustdrops.Simulation, fine: rustdrops.Simulation
 
 
 # ----------------------------------------------------------------------------- runs
-def body_areas(sim: rustdrops.Simulation) -> np.ndarray:
-    return np.array([float((sim.box_field(i)[0] ** 2).sum()) / PHI0**2 for i in range(sim.n)])
-
-
-def run_window(cfg: rustdrops.Config, state: bytes, T: int, every: int, chunk: int
-               ) -> dict[str, Any]:
-    """Run T time units with the flow on from ``state``, sampling every ``every`` in chunks
-    of ``chunk`` samples; stop at the first SimulationError (lever3's run_window)."""
-    sim = rustdrops.Simulation(cfg)
-    sim.load_fields(state)
-    steps0 = sim.step_count
-    mass0 = float(np.sum(np.asarray(sim.observe()["mass"])))
-    tabs: list[pa.Table] = []
-    body: list[np.ndarray] = []
-    tbody: list[float] = []
-    wall = 0.0
-    status, t_fail, msg = "ok", math.nan, ""
-    for _ in range(T // (every * chunk)):
-        t0 = time.perf_counter()
-        try:
-            tab = sim.sample(count=chunk, every=every)
-        except SimulationError as e:
-            wall += time.perf_counter() - t0
-            status, t_fail, msg = type(e).__name__, sim.t, str(e)
-            break
-        wall += time.perf_counter() - t0
-        tabs.append(tab)
-        body.append(body_areas(sim))
-        tbody.append(sim.t)
-    bh, bw = sim.box_shape
-    steps = sim.step_count - steps0
-    fields = [sim.box_field(i)[0] for i in range(sim.n)]
-    finite = all(np.isfinite(f).all() for f in fields)
-    mass1 = float(np.sum(np.asarray(sim.observe()["mass"]))) if finite else math.nan
-    return dict(tabs=tabs, body=np.array(body), tbody=np.array(tbody), wall=wall,
-                steps=steps, n=sim.n, box=bh, site_updates=steps * sim.n * bh * bw,
-                t_done=sim.t, status=status, t_fail=t_fail, msg=msg,
-                mass_drift=(mass1 - mass0) / mass0,
-                phi_min=float(min(f.min() for f in fields)) if finite else math.nan,
-                phi_max=float(max(f.max() for f in fields)) if finite else math.nan)
-
-
-def observables(cfg: rustdrops.Config, r: dict[str, Any], T: int, psi_frames: int = 250
-                ) -> dict[str, float]:
-    """Steady-half (t >= T/2) observables of one run (NaN where the run stopped before);
-    lever3_9pt.py's ``observables``, unchanged."""
-    nan = math.nan
-    out = dict(vpar=nan, vpar_all=nan, vpar_samples=nan, vpar_se=nan, body=nan,
-               area_sites=nan, axis=nan, gamma2=nan, gamma2_vx=nan, psi_prime=nan,
-               gamma2_w=nan, psi_prime_w=nan)
-    if not r["tabs"]:
-        return out
-    tr = trajectory_from_frame(pl.from_arrow(pa.concat_tables(r["tabs"])), cfg)
-    piR2 = math.pi * cfg.R**2
-    scale = cfg.V * cfg.Pe
-    out["vpar_all"] = float((tr.x[-1] - tr.x[0]).mean() / (tr.t[-1] - tr.t[0]) / scale)
-    st = tr.t >= T / 2
-    if st.sum() < 2:
-        return out
-    ts, xs = tr.t[st], tr.x[st]
-    out["vpar"] = float((xs[-1] - xs[0]).mean() / (ts[-1] - ts[0]) / scale)
-    vpar_t = tr.vx[st].mean(axis=1) / scale
-    out["vpar_samples"] = float(vpar_t.mean())
-    blocks = np.array_split(vpar_t, 10)
-    out["vpar_se"] = float(np.std([b.mean() for b in blocks], ddof=1) / math.sqrt(len(blocks)))
-    bst = r["tbody"] >= T / 2
-    if bst.any():
-        out["body"] = float(r["body"][bst].mean() / piR2)
-    out["area_sites"] = float(tr.area[st].mean() / piR2)
-    ar = axis_ratio(tr.Ixx[st], tr.Ixy[st], tr.Iyy[st])
-    out["axis"] = float(np.nanmean(np.where(np.isfinite(ar), ar, np.nan)))
-    speed = np.hypot(tr.vx[st], tr.vy[st]) / cfg.V
-    out["gamma2"] = excess_kurtosis(speed)
-    out["gamma2_vx"] = excess_kurtosis(tr.vx[st] / cfg.V)
-    idx = np.flatnonzero(st)
-    frames = idx[:: max(1, math.ceil(len(idx) / psi_frames))]
-    nr = neighbour_observables(tr, frames, threads=1)
-    pp = nr.psi_prime[np.isfinite(nr.psi_prime)]
-    out["psi_prime"] = float(abs(pp.mean())) if len(pp) else nan
-    # the same two from velocities over one sample interval (x(t + every) - x(t)) / every:
-    # comparable between dts (the engine's window is one time unit, or one step when dt > 1)
-    w = float(tr.t[1] - tr.t[0])
-    trw = replace(tr, t=tr.t[:-1], x=tr.x[:-1], y=tr.y[:-1], vx=np.diff(tr.x, axis=0) / w,
-                  vy=np.diff(tr.y, axis=0) / w)
-    stw = trw.t >= T / 2
-    out["gamma2_w"] = excess_kurtosis(np.hypot(trw.vx[stw], trw.vy[stw]) / cfg.V)
-    idx = np.flatnonzero(stw)
-    nr = neighbour_observables(trw, idx[:: max(1, math.ceil(len(idx) / psi_frames))], threads=1)
-    pp = nr.psi_prime[np.isfinite(nr.psi_prime)]
-    out["psi_prime_w"] = float(abs(pp.mean())) if len(pp) else nan
-    return out
-
-
-KEYS_REL = ("vpar", "body", "area_sites")
-KEYS_ABS = ("axis", "gamma2", "gamma2_vx", "psi_prime", "gamma2_w", "psi_prime_w")
-
-
 def errors(row: dict[str, Any], ref: dict[str, Any]) -> dict[str, float]:
     e: dict[str, float] = {}
     for k in KEYS_REL:
@@ -278,11 +182,6 @@ def errors(row: dict[str, Any], ref: dict[str, Any]) -> dict[str, float]:
     for k in KEYS_ABS:
         e[f"diff_{k}"] = row[k] - ref[k]
     return e
-
-
-def fmt(row: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={v:.5g}" if isinstance(v, float) else f"{k}={v}"
-                     for k, v in row.items())
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:

@@ -256,9 +256,7 @@ pub fn stability_bound(
 /// parameters; otherwise the largest of {1, 1/2, 1/4, ...} below the explicit stability bound
 /// of the chosen dynamics.
 pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f64) -> f64 {
-    let alpha = eps / d;
-    let kappa = alpha * xi * xi / 2.0;
-    let bound = stability_bound(dynamics, alpha, kappa, eps, m, lam);
+    let bound = scene_bound(d, dynamics, eps, xi, m, lam);
     if let Some(dt) = table_dt(d) {
         if dt <= bound {
             return dt;
@@ -271,6 +269,12 @@ pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f6
     dt
 }
 
+/// [`stability_bound`] from the paper's parameters (alpha = eps / d, kappa = alpha xi^2 / 2).
+fn scene_bound(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f64) -> f64 {
+    let alpha = eps / d;
+    stability_bound(dynamics, alpha, alpha * xi * xi / 2.0, eps, m, lam)
+}
+
 /// Fraction of the explicit bound that `numerics = "fast"` steps at. The bound linearises the
 /// overlap about one neighbour at phi0 (h = 4); the dense scene compresses droplets to
 /// h = 4.2-4.8, so 0.9 of this bound is 0.89-0.92 of the bound with the measured h, where
@@ -279,14 +283,9 @@ pub fn default_dt(d: f64, dynamics: Dynamics, eps: f64, xi: f64, m: f64, lam: f6
 pub const FAST_DT_FRACTION: f64 = 0.9;
 
 /// The largest legal step (1/n, or a whole number of time units) at most
-/// [`FAST_DT_FRACTION`] of `bound`.
-pub fn fast_dt(bound: f64) -> f64 {
-    fast_dt_dividing(bound, &[])
-}
-
-/// [`fast_dt`], and above 1 also a divisor of every time in `times` (the sample interval and
-/// the relaxation: a step of 3 cannot land on a sample every 100 units).
-pub fn fast_dt_dividing(bound: f64, times: &[f64]) -> f64 {
+/// [`FAST_DT_FRACTION`] of `bound`, and above 1 also a divisor of every time in `times` (the
+/// sample interval and the relaxation: a step of 3 cannot land on a sample every 100 units).
+pub fn fast_dt(bound: f64, times: &[f64]) -> f64 {
     let cap = FAST_DT_FRACTION * bound;
     if cap >= 1.0 {
         let divides = |k: f64| times.iter().all(|t| (t / k).fract() == 0.0);
@@ -1709,14 +1708,10 @@ pub fn resolve(items: &[(String, Value)]) -> Result<Resolved> {
         }
         *v = match *name {
             "Lx" => Value::Int(l),
-            "dt" if fast => {
-                let (alpha, lam) = (eps / d, laplacian.lam_max());
-                let kappa = alpha * xi * xi / 2.0;
-                Value::Float(fast_dt_dividing(
-                    stability_bound(dynamics, alpha, kappa, eps, m, lam),
-                    &[sample_every as f64, float("t_relax")],
-                ))
-            }
+            "dt" if fast => Value::Float(fast_dt(
+                scene_bound(d, dynamics, eps, xi, m, laplacian.lam_max()),
+                &[sample_every as f64, float("t_relax")],
+            )),
             "dt" => Value::Float(default_dt(d, dynamics, eps, xi, m, laplacian.lam_max())),
             "laplacian" => Value::Str(laplacian.name().into()),
             "L_sub" => Value::Int(auto_l_sub(r, xi, pe * d) as i64),
@@ -1900,19 +1895,19 @@ mod tests {
 
     #[test]
     fn fast_dt_is_the_largest_legal_step_under_0p9_of_the_bound() {
-        assert_eq!(fast_dt(6.14), 5.0);
-        assert_eq!(fast_dt(1.2), 1.0);
-        assert_eq!(fast_dt(1.0), 0.5);
-        assert_eq!(fast_dt(0.5 / 0.9), 0.5);
-        assert_eq!(fast_dt(0.287), 0.25);
-        assert_eq!(fast_dt(0.136), 1.0 / 9.0);
-        assert_eq!(fast_dt(1e-3), 1.0 / 1112.0);
+        assert_eq!(fast_dt(6.14, &[]), 5.0);
+        assert_eq!(fast_dt(1.2, &[]), 1.0);
+        assert_eq!(fast_dt(1.0, &[]), 0.5);
+        assert_eq!(fast_dt(0.5 / 0.9, &[]), 0.5);
+        assert_eq!(fast_dt(0.287, &[]), 0.25);
+        assert_eq!(fast_dt(0.136, &[]), 1.0 / 9.0);
+        assert_eq!(fast_dt(1e-3, &[]), 1.0 / 1112.0);
         // above 1, a divisor of the sample interval and the relaxation
-        assert_eq!(fast_dt_dividing(3.63, &[100.0, 10000.0]), 2.0);
-        assert_eq!(fast_dt_dividing(3.63, &[30.0, 0.0]), 3.0);
-        assert_eq!(fast_dt_dividing(6.14, &[100.0, 10000.0]), 5.0);
-        assert_eq!(fast_dt_dividing(6.14, &[7.0]), 1.0);
-        assert_eq!(fast_dt_dividing(0.287, &[7.0]), 0.25);
+        assert_eq!(fast_dt(3.63, &[100.0, 10000.0]), 2.0);
+        assert_eq!(fast_dt(3.63, &[30.0, 0.0]), 3.0);
+        assert_eq!(fast_dt(6.14, &[100.0, 10000.0]), 5.0);
+        assert_eq!(fast_dt(6.14, &[7.0]), 1.0);
+        assert_eq!(fast_dt(0.287, &[7.0]), 0.25);
     }
 
     #[test]

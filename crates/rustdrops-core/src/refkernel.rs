@@ -145,16 +145,18 @@ fn run_reference(n: usize, w: usize, h: usize, steps: usize, threads: usize) -> 
             left -= chunk;
         }
         std::hint::black_box(&boxes);
+        // (NaN counts as infinite: f64::max alone would skip it)
         let big = boxes
             .iter()
             .flat_map(|b| b.phi.iter())
-            .fold(0.0f64, |m, p| {
+            .map(|p| {
                 if p.is_finite() {
-                    m.max(p.abs())
+                    p.abs()
                 } else {
                     f64::INFINITY
                 }
-            });
+            })
+            .fold(0.0, f64::max);
         (elapsed, big)
     })
 }
