@@ -15,6 +15,7 @@ from rustdrops.cli import main
 from rustdrops.neighbours import delaunay_bonds, triangular_lattice
 from rustdrops.observables import (
     Trajectory,
+    analyze,
     average_runs,
     axis_ratio,
     bond_order,
@@ -332,3 +333,28 @@ def test_end_to_end_run_analyze_plot_snapshot_movie(tmp_path: Path, capsys) -> N
     assert main(["analyze", str(tmp_path / "missing")]) == 2
     assert main(["snapshot", str(d), "--t", "0", "--droplet", "999"]) == 2
     assert "error:" in capsys.readouterr().err
+
+
+def test_analyze_leaves_frozen_droplets_out(tmp_path: Path) -> None:
+    """With frozen droplets (zero velocity, the rough walls), every droplet statistic is of
+    the mobile ones: V_par is their mean v_x, computed here from the trajectory itself."""
+    cfg = rustdrops.Config(L=64, t_relax=20, t_sim=200, sample_every=10, d=0.5, Pe=5.0,
+                           centers=[(10.0, 8.0), (40.0, 32.0), (20.0, 48.0), (50.0, 16.0)],
+                           frozen=[0])
+    rustdrops.run(cfg, tmp_path)
+    res = analyze(tmp_path)
+    tr = pl.read_parquet(tmp_path / "trajectory.parquet")
+    steady_rows = tr.filter(pl.col("t") >= res["t_eq"])
+    mob = steady_rows.filter(pl.col("droplet") != 0)
+    assert steady_rows.filter(pl.col("droplet") == 0)["vx"].abs().max() == 0.0
+    assert res["V_par"] == pytest.approx(mob["vx"].mean() / cfg.V, rel=1e-12)
+    assert res["V_par"] > 1.05 * steady_rows["vx"].mean() / cfg.V  # counting it would lower it
+    assert (res["n_mobile"], res["n_frozen"]) == (3, 1)
+    with pytest.raises(rustdrops.ConfigError, match="track: droplet 0 is frozen"):
+        analyze(tmp_path, track=[0])
+    analyze(tmp_path, track=[2, 3])
+    assert set(pl.read_parquet(tmp_path / "tracks.parquet")["droplet"]) == {2, 3}
+    every = cfg.replace(frozen=[0, 1, 2, 3])
+    rustdrops.run(every, tmp_path / "all")
+    with pytest.raises(rustdrops.ConfigError, match="every droplet .* is frozen"):
+        analyze(tmp_path / "all")

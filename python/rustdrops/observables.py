@@ -93,6 +93,17 @@ def trajectory_from_frame(df: pl.DataFrame, cfg: Config) -> Trajectory:
     return Trajectory(cfg=cfg, t=t, droplet=ids, **arrs)
 
 
+def mobile_only(tr: Trajectory, frozen: list[int]) -> Trajectory:
+    """The trajectory of the droplets that move: frozen droplets (held fields with zero
+    velocity, the rough walls' asperities) left out, so that velocity statistics, laning and
+    neighbours describe the suspension, not its walls."""
+    keep = ~np.isin(tr.droplet, np.asarray(frozen, dtype=np.int64))
+    if keep.all():
+        return tr
+    return Trajectory(cfg=tr.cfg, t=tr.t, droplet=tr.droplet[keep],
+                      **{c: getattr(tr, c)[:, keep] for c in _COLS})
+
+
 def load_config(run_dir: str | Path) -> Config:
     p = Path(run_dir)
     if not p.is_dir():
@@ -534,6 +545,12 @@ def analyze(
         raise ConfigError(f"t_eq: must be finite, got {t_eq}", "t_eq")
     st = steady(tr.t, t_eq)
     res: dict[str, Any] = _config_columns(cfg)
+    frozen = sorted({int(i) for i in cfg.frozen})
+    tr = mobile_only(tr, frozen)  # every droplet statistic below is of the mobile droplets
+    if tr.n == 0:
+        raise ConfigError(f"frozen: every droplet of {str(d)!r} is frozen; nothing moves to "
+                          "analyse", "frozen")
+    res.update(n_mobile=tr.n, n_frozen=len(frozen))
     nan = float("nan")
     # columns that some runs cannot fill stay NaN, so every run has the same schema
     res.update(chi_tau=nan, chi_final=nan, P_max=nan, overlap_y0=nan, U_O_mean=nan,
@@ -610,12 +627,22 @@ def analyze(
                                       "axis_ratio": ar_t, **cols})
 
     # --- tracks of chosen droplets: transverse displacement and axis ratio
-    chosen = np.asarray(track if track is not None else nr.first_defects[:8], dtype=np.int64)
-    if chosen.size and (chosen.min() < 0 or chosen.max() >= tr.n):
-        raise ConfigError(f"track: droplet indices must be in 0..{tr.n - 1}", "track")
+    n_all = tr.n + len(frozen)
+    if track is not None:
+        pos = {int(i): k for k, i in enumerate(tr.droplet)}
+        for i in track:
+            if not 0 <= i < n_all:
+                raise ConfigError(f"track: droplet indices must be in 0..{n_all - 1}, got {i}",
+                                  "track")
+            if i not in pos:
+                raise ConfigError(f"track: droplet {i} is frozen (frozen = {frozen}); track a "
+                                  "mobile one", "track")
+        chosen = np.asarray([pos[int(i)] for i in track], dtype=np.int64)
+    else:
+        chosen = np.asarray(nr.first_defects[:8], dtype=np.int64)
     _write(d / "tracks.parquet", {
         "t": np.repeat(tr.t, len(chosen)),
-        "droplet": np.tile(chosen, tr.n_frames).astype(np.int32),
+        "droplet": np.tile(tr.droplet[chosen], tr.n_frames).astype(np.int32),
         "dy": (tr.y[:, chosen] - tr.y[0, chosen]).ravel(),
         "axis_ratio": ar[:, chosen].ravel(),
         "v_par": (tr.vx[:, chosen] / V).ravel()})

@@ -396,12 +396,18 @@ class StepCost:
     steps_timed: int
     seconds: float  # wall time spent measuring (building the scene included)
     cpu_fraction: float = 1.0  # process CPU / wall time while stepping (< 1: a busy machine)
+    # a point's cost beyond its steps and samples (:func:`measure_overhead`): the run's set-up
+    # and output files and the analysis, fixed and per sample
+    s_per_point: float = 0.0
+    s_per_output_sample: float = 0.0
 
     def point_seconds(self, cfg: Config, t_done: float = 0.0, samples_done: int = 0) -> float:
         """Estimated wall seconds of a run of ``cfg`` (from ``t_done`` time units with the
         flow on and ``samples_done`` samples, for a point resumed from its checkpoint): the
         relaxation, t_sim + 1 time units with the flow on (the last sample's velocity window),
-        and every sample."""
+        and every sample, and the point's overhead (its set-up, output files and analysis:
+        ``s_per_point`` plus ``s_per_output_sample`` for each of its samples, all of which the
+        analysis reads)."""
         dt = _run_dt(cfg)
         relax = round(cfg.t_relax / dt) if samples_done == 0 else 0
         flow = max(0, round((cfg.t_sim + 1 - t_done) / dt))
@@ -414,7 +420,8 @@ class StepCost:
 
         heavy = multiples(a) + multiples(b) - (multiples(math.lcm(a, b)) if a and b else 0)
         return (relax * self.s_per_relax_step + flow * self.s_per_step
-                + left * self.s_per_sample + heavy * self.s_per_heavy_sample)
+                + left * self.s_per_sample + heavy * self.s_per_heavy_sample
+                + self.s_per_point + n_total * self.s_per_output_sample)
 
 
 class CostProbe:
@@ -513,6 +520,73 @@ def measure_cost(cfg: Config, seconds: float = 0.4, min_steps: int = 16,
     for _ in range(5):
         probe.chunk()
     return probe.finish()
+
+
+def _mini_config(cfg: Config, k: int) -> Config:
+    """``cfg`` cut to ``k`` samples at the shortest legal interval (one time unit, or one step
+    when dt > 1) with no relaxation, its output strides kept in samples: the same files, rows
+    and analysis per sample as the point, at a few steps' cost."""
+    se = int(cfg.sample_every)
+    s = max(1, math.ceil(_run_dt(cfg)))
+
+    def stride(v: int) -> int:
+        return v // se * s if v else 0
+
+    return cfg.replace(target_error=None, dt=_run_dt(cfg), t_relax=0.0, sample_every=s,
+                       t_sim=float(k * s), overlap_every=stride(cfg.overlap_every_),
+                       snapshot_every=stride(cfg.snapshot_every_),
+                       checkpoint_every=stride(cfg.checkpoint_every))
+
+
+def overhead_key(cfg: Config) -> tuple[Any, ...]:
+    """Points whose overhead (:func:`measure_overhead`) is the same: the rows and files per
+    sample and the size the measurement runs at; not the numerics."""
+    n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
+    se = int(cfg.sample_every)
+    return (cfg.L, cfg.Lx_, cfg.n_droplets, cfg.L_sub_, cfg.flow, len(cfg.frozen),
+            cfg.overlap_every_ // se, cfg.snapshot_every_ // se,
+            cfg.checkpoint_every // se if cfg.checkpoint_every else 0, cfg.flush_every,
+            cfg.overlap_dy, min(n_total, OVERHEAD_MAX_SAMPLES))
+
+
+#: the longest trajectory :func:`measure_overhead` runs; beyond it the cost per sample is
+#: extrapolated linearly
+OVERHEAD_MAX_SAMPLES = 1000
+
+
+def measure_overhead(cfg: Config, cost: StepCost,
+                     log: Callable[[str], None] | None = None) -> tuple[float, float]:
+    """A point's cost beyond its steps and samples, as (seconds per point, seconds per
+    sample): the run's set-up (the scene, the output directory), its output files (parts,
+    flushes, checkpoints, the final tables) and the analysis (:func:`analyse_point`). Measured
+    by running :func:`run_point` itself on :func:`_mini_config` of ``cfg`` at two lengths
+    (``k2`` = the point's samples, at most :data:`OVERHEAD_MAX_SAMPLES`, and ``k2 / 10``; a
+    first short run warms the imports) and taking away what ``cost`` gives their steps and
+    samples; a straight line through the two. Returns (0, 0) if a run fails."""
+    import shutil
+    import tempfile
+
+    n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
+    k2 = max(4, min(n_total, OVERHEAD_MAX_SAMPLES))
+    k1 = max(2, k2 // 10)
+    bare = StepCost(**{**asdict(cost), "s_per_point": 0.0, "s_per_output_sample": 0.0})
+    over: dict[int, float] = {}
+    tmp = Path(tempfile.mkdtemp(prefix="rustdrops-overhead-"))
+    try:
+        for i, k in enumerate((k1, k1, k2)):
+            mini = _mini_config(cfg, k)
+            t0 = time.perf_counter()
+            res = run_point(mini.to_dict(), str(tmp / f"run{i}"), {}, None)
+            wall = time.perf_counter() - t0
+            if res["status"] not in ("done", "resumed"):
+                if log is not None:
+                    log(f"  (overhead not measured: {res['error']})")
+                return 0.0, 0.0
+            over[k] = wall - bare.point_seconds(mini)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    slope = max(0.0, (over[k2] - over[k1]) / (k2 - k1)) if k2 > k1 else 0.0
+    return max(0.0, over[k1] - slope * k1), slope
 
 
 def _probe_bytes(cfg: Config) -> float:
@@ -636,7 +710,7 @@ def worker_config(spec: SweepSpec, p: Point) -> Config:
 def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
             rate: float | None = None, log: Callable[[str], None] = print,
             measure: Callable[[Config], StepCost] | None = None,
-            seconds: float = 0.4) -> dict[str, Any]:
+            seconds: float = 0.4, overhead: bool = True) -> dict[str, Any]:
     """List the points with their state and estimated cost; returns the totals.
 
     Each unfinished point's wall time is estimated from a short measured rate of its own
@@ -646,14 +720,16 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
     sweep worker runs, or the sweep's ``[sweep] threads``), and a point's estimate is its
     relaxation and flow steps and samples at its class's measured costs
     (:meth:`StepCost.point_seconds`; a point with a checkpoint from where it stopped, a point
-    with only its analysis left as 0). The wall time on the workers is a longest-first
+    with only its analysis left as 0), plus each point's overhead (set-up, output files and
+    analysis, :func:`measure_overhead`, measured once per :func:`overhead_key` when
+    ``overhead`` and ``measure`` is not given). The wall time on the workers is a longest-first
     packing of the points (they are independent). With ``rate`` (site-updates per second per
     core) nothing is measured and every point costs ``site_updates / rate``, as before this
     estimate existed.
 
     Workers: ``workers``, else the ``[cluster]`` table's ``cores x jobs``, else this machine's
-    cores. Not estimated: the analysis of each point and, under ``target_error``, the dt pilot
-    (the default dt of the point's numerics is assumed)."""
+    cores. Not estimated: a worker's start (once per worker, not per point) and, under
+    ``target_error``, the dt pilot (the default dt of the point's numerics is assumed)."""
     points = expand(spec)
     states = {p.relpath: point_state(out / p.relpath) for p in points}
     todo = [p for p in points if states[p.relpath] != "done"]
@@ -682,6 +758,18 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
             costs = [measure(c["config"]) for c in classes.values()]
         for c, cost in zip(classes.values(), costs, strict=True):
             c["cost"] = cost
+        if overhead and measure is None:
+            # once per group of classes with the same outputs, on its class of largest dt
+            # (the fewest steps to take away)
+            groups: dict[Any, list[dict[str, Any]]] = {}
+            for c in classes.values():
+                groups.setdefault(overhead_key(c["config"]), []).append(c)
+            for group in groups.values():
+                ref = max(group, key=lambda c: _run_dt(c["config"]))
+                fixed, per = measure_overhead(ref["config"], ref["cost"], log=log)
+                for c in group:
+                    c["cost"] = StepCost(**{**asdict(c["cost"]), "s_per_point": fixed,
+                                            "s_per_output_sample": per})
     t_measure = time.perf_counter() - t_measure
     by_index = {c["class"]: c for c in classes.values()}
 
@@ -725,6 +813,8 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
                 f"{cost.s_per_relax_step:.3e} s/step, sample {cost.s_per_sample * 1e3:.2f} ms"
                 + (f" (+{cost.s_per_heavy_sample * 1e3:.2f} ms with overlap/snapshot)"
                    if cost.s_per_heavy_sample else "")
+                + f"; overhead {cost.s_per_point:.2f} s per point + "
+                f"{cost.s_per_output_sample * 1e3:.2f} ms per sample (set-up, outputs, analysis)"
                 + f"; {cost.steps_timed} steps timed, {cost.seconds:.2f} s, cpu/wall "
                 f"{cost.cpu_fraction:.2f}")
     eff_rate = rate if rate is not None else (total / secs if secs else None)
