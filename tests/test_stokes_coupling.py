@@ -52,17 +52,17 @@ def test_stokes_velocity_is_divergence_free_and_driven_at_the_set_centreline_spe
     assert d["Ca"] == pytest.approx(50.0 * 4 * d["vmax"] / L * 8.0 / d["sigma"])
 
 
-def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
-    """The engine's flow of the state now is the solver's answer for f = -sum phi grad mu
-    computed here in NumPy from the same state (each droplet's own net x-force and the domain
-    mean removed), averaged to the faces."""
-    s = _sim(Pe=4.0)
+def _numpy_forces(s: rustdrops.Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """f = -sum over the mobile droplets of phi_i grad mu_i at the sites, each droplet's own
+    terms' net x-force taken out, the mean not removed: the engine's force, in NumPy."""
     cfg = s.config
     phi = s.fields()                       # (N, L, Lx), the state the next solve sees
     h = (phi**2).sum(axis=0)
     fx = np.zeros_like(h)
     fy = np.zeros_like(h)
-    for p in phi:
+    for p, frozen in zip(phi, s.frozen(), strict=True):
+        if frozen:  # an obstacle: its own force is the obstacle's
+            continue
         # mu of each droplet on the global grid (periodic x, mirrored walls)
         pad = np.pad(p, ((1, 1), (0, 0)), mode="edge")
         lap = pad[:-2] + pad[2:] + np.roll(p, 1, 1) + np.roll(p, -1, 1) - 4 * p
@@ -76,6 +76,16 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
         own = cfg.alpha * p * (p * p - 3 * p + 2) - cfg.kappa * lap
         f_own = -(p * 0.5 * (np.roll(own, -1, 1) - np.roll(own, 1, 1))).sum()
         fx -= f_own * p / p.sum()
+    return fx, fy
+
+
+def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
+    """The engine's flow of the state now is the solver's answer for f = -sum phi grad mu
+    computed here in NumPy from the same state (each droplet's own net x-force and the domain
+    mean removed), averaged to the faces."""
+    s = _sim(Pe=4.0)
+    cfg = s.config
+    fx, fy = _numpy_forces(s)
     fx -= fx.mean()
     fy -= fy.mean()
     ux, uy = s.velocity()
@@ -156,3 +166,41 @@ def test_a_relaxed_droplet_at_rest_drives_only_a_small_spurious_flow() -> None:
     x1 = s.observe().to_pylist()[0]
     assert umax() < 1e-2 * u0
     assert abs(x1["x"] - x0["x"]) < 1e-10 and abs(x1["y"] - x0["y"]) < 1e-10
+
+
+@pytest.mark.parametrize("mean_force", ["auto", "keep", "remove"])
+def test_frozen_droplets_take_the_push_of_the_mobile_ones(mean_force: str) -> None:
+    """A droplet pressed on a frozen one pushes the fluid with a net x-force (the obstacle's
+    reaction; zero without obstacles in the continuum). `Simulation.net_force` is the NumPy
+    sum of the force; the engine's flow is the solve of that force with the frozen body's
+    Brinkman obstacle, the mean kept under "auto" (frozen droplets present) and "keep", removed
+    under "remove"; and in the kept solve the fluid passes the push on to the obstacle and the
+    walls (their drag adds up to it), while removal turns it into a uniform counter-force."""
+    s = _sim(L=48, Lx=96, Pe=0.0, t_relax=30, eta=50.0, flow_every=1, mean_force=mean_force,
+             centers=[(40.0, 24.0), (53.0, 22.0)], frozen=[1])
+    cfg = s.config
+    fx, fy = _numpy_forces(s)
+    net = s.net_force()
+    assert net is not None
+    scale = np.abs(fx).sum()
+    assert abs(fx.sum()) > 1e-3 * scale                   # the push is there
+    assert net[0] == pytest.approx(fx.sum(), rel=1e-6)    # and is what the engine reports
+    kept = mean_force != "remove"
+    if not kept:
+        fx -= fx.mean()
+        fy -= fy.mean()
+    phi0 = 2.0
+    chi = 100.0 * cfg.eta * np.maximum(s.field(1) - 0.1 * phi0, 0.0) / phi0
+    ux, uy = s.velocity()
+    rx, ry, _ = rustdrops.flow.solve(*rustdrops.flow.sites_to_faces(fx, fy), eta=cfg.eta,
+                                     obstacle=chi)
+    assert np.abs(ux - rx).max() < 1e-5 * np.abs(rx).max()
+    assert np.abs(uy - ry).max() < 1e-5 * np.abs(rx).max()
+    # momentum: what the fluid puts on the obstacle (chi u at the sites) and on the walls
+    # (eta u / (1/2) on the rows beside them) is the net force it was given
+    us = 0.5 * (ux + np.roll(ux, -1, axis=1))
+    drag = float((chi * us).sum()) + 2.0 * cfg.eta * float(ux[0].sum() + ux[-1].sum())
+    given = fx.sum()
+    assert drag == pytest.approx(given, abs=0.05 * abs(net[0]))
+    with pytest.raises(ConfigError, match="mean_force"):
+        rustdrops.Config(mean_force="sometimes")

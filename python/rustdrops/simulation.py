@@ -155,6 +155,14 @@ class Simulation:
         (x = i, y = j)), psi = 0 on the lower wall: u_x = d_y psi, u_y = -d_x psi."""
         return self._e.stream_function()
 
+    def net_force(self) -> tuple[float, float] | None:
+        """The mobile droplets' net force on the fluid in the state now, (F_x, F_y), the force
+        density -sum_i phi_i grad mu_i summed over the channel before the solve removes its
+        mean (``mean_force``: removed without frozen droplets by default, where it is a lattice
+        error; kept with them, where it is the push the obstacles take). Under
+        ``flow = "stokes"`` only (a fresh diagnostic solve); None under ``"imposed"``."""
+        return self._e.net_force()
+
     def frozen(self) -> list[bool]:
         return list(self._e.frozen())
 

@@ -79,6 +79,11 @@ pub trait FlowProvider: Send + Sync {
     ) -> Result<Option<FaceFlow>> {
         Ok(None)
     }
+    /// For a flow solved from the droplets: their net force on the fluid (the sum of the force
+    /// density over the channel, before any removal of its mean) at the last gather.
+    fn net_force(&self) -> Option<(f64, f64)> {
+        None
+    }
     /// Whether each step needs a global solve from the droplets' state before the boxes move.
     fn needs_solve(&self) -> bool {
         false
@@ -315,8 +320,10 @@ pub fn faces_from_stream(psi: &[f64], l: usize, lx: usize) -> (Vec<f64>, Vec<f64
 /// Quasi-static Stokes flow solved from the droplets (`flow = "stokes"`):
 /// 0 = eta lap u - gamma u - grad p + f + G x, div u = 0, no slip on the walls, with the force
 /// density f = -sum_i phi_i grad mu_i at the sites (central differences of each droplet's mu,
-/// which this provider computes from the state at the solve; its domain mean removed, since on
-/// the lattice it does not sum to zero exactly as in the continuum), averaged to the faces and
+/// which this provider computes from the state at the solve; its domain mean removed under
+/// `mean_force = "remove"`, since on the lattice it does not sum to zero exactly as in the
+/// continuum, and kept under "keep"; "auto" keeps it with frozen droplets, whose reaction is
+/// the mobile droplets' net force in the continuum too), averaged to the faces and
 /// solved by [`crate::stokes::StokesSolver`]. G gives the empty channel the centreline speed
 /// Pe V while the drive is on, and is zero during relaxation (the droplets' own forces still
 /// drive flow then). Solved every `flow_every` steps.
@@ -340,8 +347,11 @@ pub struct Stokes {
     umax: f64,
     fx: Vec<f64>,
     fy: Vec<f64>,
-    /// The domain mean of the summed site force before its removal, at the last gather.
+    /// The domain mean of the summed site force (before its removal), at the last gather.
     mean: (f64, f64),
+    /// Whether the gather removes that mean ([`crate::params::MeanForce`]).
+    remove_mean: bool,
+    has_obstacle: bool,
     fxf: Vec<f64>,
     fyf: Vec<f64>,
 }
@@ -370,6 +380,15 @@ impl Stokes {
         Some(chi)
     }
 
+    fn removes_mean(p: &Params, has_obstacle: bool) -> bool {
+        use crate::params::MeanForce;
+        match p.mean_force {
+            MeanForce::Remove => true,
+            MeanForce::Keep => false,
+            MeanForce::Auto => !has_obstacle,
+        }
+    }
+
     /// `obstacle`: chi at the sites (L x Lx), e.g. from [`Stokes::obstacle_of`].
     pub fn new(p: &Params, obstacle: Option<&[f64]>) -> Result<Self> {
         let solver = crate::stokes::StokesSolver::new(p.l, p.lx, p.eta, p.friction, obstacle)?;
@@ -389,6 +408,8 @@ impl Stokes {
             fx: vec![0.0; n],
             fy: vec![0.0; n],
             mean: (0.0, 0.0),
+            remove_mean: Self::removes_mean(p, obstacle.is_some()),
+            has_obstacle: obstacle.is_some(),
             fxf: vec![0.0; n],
             fyf: vec![0.0; n + p.lx],
         })
@@ -417,13 +438,19 @@ impl Stokes {
         &self.out
     }
 
-    /// The domain mean of the site force density before it was removed, at the last gather:
-    /// with one droplet, its net force over the channel's area.
+    /// The domain mean of the site force density at the last gather (before its removal, where
+    /// it is removed): the droplets' net force over the channel's area.
     pub fn removed_mean(&self) -> (f64, f64) {
         self.mean
     }
 
-    /// The force density at the sites (L x Lx each, mean removed) of the last solve.
+    /// Whether the solve removes the force's domain mean (`mean_force`).
+    pub fn removes_mean_force(&self) -> bool {
+        self.remove_mean
+    }
+
+    /// The force density at the sites (L x Lx each, mean removed where it is) of the last
+    /// solve.
     pub fn forces(&self) -> (&[f64], &[f64]) {
         (&self.fx, &self.fy)
     }
@@ -560,7 +587,7 @@ impl Stokes {
         }
     }
 
-    /// The force density of the state now, mean removed, on the faces (`fxf`, `fyf`);
+    /// The force density of the state now, mean removed where it is, on the faces (`fxf`, `fyf`);
     /// `keep_mu`: the boxes' `mu` stays marked as the step's own (a solve of the stepping, not
     /// a diagnostic).
     fn forces_to_faces(
@@ -584,8 +611,10 @@ impl Stokes {
             self.fy.iter().sum::<f64>() / n,
         );
         self.mean = (mx, my);
-        self.fx.iter_mut().for_each(|v| *v -= mx);
-        self.fy.iter_mut().for_each(|v| *v -= my);
+        if self.remove_mean {
+            self.fx.iter_mut().for_each(|v| *v -= mx);
+            self.fy.iter_mut().for_each(|v| *v -= my);
+        }
         crate::stokes::sites_to_faces(
             geo.l,
             geo.lx,
@@ -628,6 +657,11 @@ impl FlowProvider for Stokes {
         self.umax
     }
     fn set_params(&mut self, p: &Params) -> Result<()> {
+        let remove = Self::removes_mean(p, self.has_obstacle);
+        if remove != self.remove_mean {
+            self.remove_mean = remove;
+            self.solved_on = None;
+        }
         let g = crate::stokes::g_for_centreline(p.l, p.eta, p.friction, p.vmax());
         if g != self.g_on {
             // a new drive is solved at the next step, whatever flow_every says
@@ -694,6 +728,10 @@ impl FlowProvider for Stokes {
     }
     fn stream_function(&self) -> Option<&[f64]> {
         Some(&self.out.psi)
+    }
+    fn net_force(&self) -> Option<(f64, f64)> {
+        let n = self.fx.len() as f64;
+        Some((self.mean.0 * n, self.mean.1 * n))
     }
     fn solve_now(
         &mut self,

@@ -173,6 +173,19 @@ choice_enum! {
     }
 }
 
+choice_enum! {
+    /// The domain mean of the droplets' force density under `flow = "stokes"`.
+    MeanForce, key = "mean_force" {
+        /// Removed without frozen droplets, kept with them: the mobile droplets' net force
+        /// is zero in the continuum (a lattice error, removed), unless obstacles push back.
+        Auto = "auto",
+        /// Always removed (a uniform counter-force; the only choice before issue 13).
+        Remove = "remove",
+        /// Always kept (the walls and the obstacles take it).
+        Keep = "keep",
+    }
+}
+
 /// Everything the engine needs, already resolved (no optional values). Each field is one entry
 /// of [`SCHEMA`] (`engine: true`); [`Params::fields`] and [`Params::from_values`] map between
 /// the two by the config key.
@@ -205,6 +218,8 @@ pub struct Params {
     pub friction: f64,
     /// Solve the Stokes flow every this many steps.
     pub flow_every: usize,
+    /// Whether the Stokes solve removes the force's domain mean.
+    pub mean_force: MeanForce,
 }
 
 /// Largest advective Courant number max|u| dt: checked on vmax by `validate` and, for a flow
@@ -1209,6 +1224,15 @@ pub const SCHEMA: &[ParamSpec] = &[
         engine: true,
     },
     ParamSpec {
+        name: "mean_force",
+        group: Group::Physics,
+        kind: Kind::Choice(MeanForce::NAMES),
+        default: Default::Str("auto"),
+        range: ANY,
+        doc: "the droplets' net force under flow = \"stokes\": removed as a lattice error (remove), kept for the walls and obstacles to take (keep), or auto: kept with frozen droplets, removed without",
+        engine: true,
+    },
+    ParamSpec {
         name: "target_error",
         group: Group::Numerics,
         kind: Kind::Float,
@@ -1374,7 +1398,7 @@ pub fn find_spec(name: &str) -> Option<&'static ParamSpec> {
 }
 
 /// Number of [`Params`] fields.
-pub const N_ENGINE_FIELDS: usize = 21;
+pub const N_ENGINE_FIELDS: usize = 22;
 
 impl Params {
     /// Every field by its config key, in schema order. Destructures `self` without `..`, so a
@@ -1403,6 +1427,7 @@ impl Params {
             eta,
             friction,
             flow_every,
+            mean_force,
         } = self;
         let int = |v: usize| Value::Int(v as i64);
         let s = |v: &str| Value::Str(v.to_string());
@@ -1428,6 +1453,7 @@ impl Params {
             ("eta", Value::Float(*eta)),
             ("friction", Value::Float(*friction)),
             ("flow_every", int(*flow_every)),
+            ("mean_force", s(mean_force.name())),
         ]
     }
 
@@ -1495,6 +1521,7 @@ impl Params {
             eta: float("eta")?,
             friction: float("friction")?,
             flow_every: uint("flow_every")?,
+            mean_force: MeanForce::parse(&text("mean_force")?)?,
         })
     }
 }

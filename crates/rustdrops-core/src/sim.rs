@@ -542,6 +542,17 @@ impl Simulation {
         })
     }
 
+    /// The mobile droplets' net force on the fluid in the state now, (F_x, F_y) summed over
+    /// the channel before any removal of its mean (`mean_force`), for a flow solved from the
+    /// droplets (a fresh diagnostic solve, as [`Simulation::velocity_now`]); None otherwise.
+    pub fn net_force_now(&mut self) -> Result<Option<(f64, f64)>> {
+        if !self.flow.needs_solve() {
+            return Ok(None);
+        }
+        self.velocity_now()?;
+        Ok(self.flow.net_force())
+    }
+
     /// Refresh the `alone` flags if any box moved since they were computed.
     fn refresh_alone(&mut self) {
         if self.alone_at.len() != self.boxes.len()
@@ -1285,6 +1296,69 @@ mod tests {
     }
 
     /// A box's kept face window is the window of its key (its position and the flow now).
+    /// `mean_force`: a droplet pressed on a frozen one pushes the fluid with a net x-force
+    /// (the obstacle's reaction); "auto" keeps it with frozen droplets and removes it without,
+    /// "remove" always removes it.
+    #[test]
+    fn mean_force_is_kept_with_frozen_droplets_under_auto() {
+        use crate::params::MeanForce;
+        let run = |mean_force: MeanForce, frozen: Vec<usize>| {
+            let mut p = Params::table_s1(64);
+            p.flow = crate::params::FlowModel::Stokes;
+            p.eta = 50.0;
+            p.flow_every = 1;
+            p.mean_force = mean_force;
+            let init = InitSpec {
+                centers: vec![(30.0, 32.0), (43.0, 30.0)],
+                packing_fraction: 0.0,
+                seed: 0,
+                frozen,
+            };
+            let mut s = Simulation::new(p, &init, 1).unwrap();
+            s.relax(20.0).unwrap();
+            let (fx, _) = s.net_force_now().unwrap().unwrap();
+            (fx, s)
+        };
+        let sum_fx = |s: &mut Simulation| {
+            // the force the solve used: solve once more and sum the site forces it kept
+            let geo = s.geom;
+            s.gather_h_alone();
+            let bands = [s.h.as_slice()];
+            let h = HRows::new(&bands, geo.l, geo.lx);
+            let frozen: Vec<&Subdomain> = s.boxes.iter().filter(|b| b.frozen).collect();
+            let chi = crate::flow::Stokes::obstacle_of(&frozen, &geo, &s.params);
+            let mut st = crate::flow::Stokes::new(&s.params, chi.as_deref()).unwrap();
+            let mut refs: Vec<&mut Subdomain> = s.boxes.iter_mut().collect();
+            st.solve(&mut refs, &geo, &h, false).unwrap();
+            let (fx, _) = st.forces();
+            (
+                fx.iter().sum::<f64>(),
+                fx.iter().map(|v| v.abs()).sum::<f64>(),
+            )
+        };
+        let (net_auto, mut auto) = run(MeanForce::Auto, vec![1]);
+        let (net_remove, mut remove) = run(MeanForce::Remove, vec![1]);
+        // the two relaxations differ by the flow each drove, not by much
+        assert!((net_auto - net_remove).abs() < 0.01 * net_auto.abs());
+        let (kept, scale) = sum_fx(&mut auto);
+        assert!(
+            net_auto.abs() > 1e-3 * scale,
+            "a pressed droplet pushes: {net_auto} of {scale}"
+        );
+        assert!(
+            (kept - net_auto).abs() < 1e-9 * scale,
+            "auto keeps it: {kept} vs {net_auto}"
+        );
+        let (removed, _) = sum_fx(&mut remove);
+        assert!(removed.abs() < 1e-9 * scale, "remove removes it: {removed}");
+        let (_, mut free) = run(MeanForce::Auto, vec![]);
+        let (free_sum, free_scale) = sum_fx(&mut free);
+        assert!(
+            free_sum.abs() < 1e-9 * free_scale,
+            "auto removes it without frozen droplets"
+        );
+    }
+
     #[test]
     fn kept_face_windows_are_those_of_the_flow_now() {
         let mut s = dense_stokes(4);

@@ -607,6 +607,13 @@ impl Engine {
         Ok(psi.into_pyarray(py).reshape([l + 1, lx])?)
     }
 
+    /// The mobile droplets' net force on the fluid now, (F_x, F_y) summed over the channel
+    /// before any removal of its mean, under a flow solved from the droplets; None otherwise.
+    fn net_force(&mut self, py: Python<'_>) -> PyResult<Option<(f64, f64)>> {
+        let sim = &mut self.sim;
+        py.detach(|| sim.net_force_now()).map_err(|e| raise(py, e))
+    }
+
     fn frozen(&self) -> Vec<bool> {
         self.sim.boxes.iter().map(|b| b.frozen).collect()
     }
