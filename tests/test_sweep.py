@@ -38,6 +38,8 @@ from rustdrops.sweep import (
     load_results,
     measure_cost,
     measure_costs,
+    measure_overhead,
+    overhead_key,
     pack_longest_first,
     point_state,
     run_sweep,
@@ -420,3 +422,27 @@ def test_slurm_section_builds_a_job_script() -> None:
     assert "--nthreads 1" in script and "--nworkers 4" in script  # one thread per simulation
     with pytest.raises(ConfigError, match="only 'slurm'"):
         slurm_cluster({"type": "pbs"})
+
+
+def test_point_overhead_enters_every_point_and_is_measured_per_output_class(tmp_path: Path
+                                                                         ) -> None:
+    """The set-up, output files and analysis of a point (StepCost.s_per_point and
+    s_per_output_sample) add to the estimate once per point and once per sample (all of them:
+    the analysis reads the whole trajectory, also for a resumed point); measure_overhead runs
+    the point itself, cut to a few steps, and measures both as non-negative numbers; points
+    that differ only in their numerics share one overhead class."""
+    cfg = Config(**TINY)
+    bare = _fake_cost(1e-3)
+    with_over = StepCost(**{**bare.__dict__, "s_per_point": 2.0, "s_per_output_sample": 0.01})
+    n = 21  # samples of t_sim = 200 every 10
+    assert with_over.point_seconds(cfg) - bare.point_seconds(cfg) == pytest.approx(2.0 + 0.01 * n)
+    resumed = (with_over.point_seconds(cfg, t_done=100.0, samples_done=10)
+               - bare.point_seconds(cfg, t_done=100.0, samples_done=10))
+    assert resumed == pytest.approx(2.0 + 0.01 * n)
+    one = cfg.replace(threads=1)
+    fixed, per = measure_overhead(one, measure_cost(one))
+    assert math.isfinite(fixed) and math.isfinite(per) and fixed >= 0 and per >= 0
+    assert fixed + per * n > 0  # writing and analysing a run is not free
+    assert overhead_key(cfg) == overhead_key(cfg.replace(numerics="fast", d=2.0, Pe=0.5))
+    assert overhead_key(cfg) != overhead_key(cfg.replace(L=64))
+    assert overhead_key(cfg) != overhead_key(cfg.replace(snapshot_every=0))
