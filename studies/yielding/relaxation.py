@@ -19,9 +19,14 @@ Pe = 0, relaxed 2e5 time units (the paper-numerics check: 5e4); every 500 units:
 * <v_x>: the mobile droplets' mean x-velocity over the last 500 units (body centres), against
   the smallest drive's Pe V.
 
-Three runs: stokes with numerics = "fast" (the study's numerics; 2e5), stokes with the paper's
-numerics (the check; 5e4), and flow = "imposed" (fast, 2e5; no fluid during relaxation: the
-issue's "pure Cahn-Hilliard relaxation", its F_x only). Each run's name selects it:
+Four runs: stokes with numerics = "fast" (the study's numerics; 2e5), stokes with the paper's
+numerics (the check; 5e4), both with mean_force = "remove" (the only behaviour when this was
+first run), flow = "imposed" (fast, 2e5; no fluid during relaxation: the issue's "pure
+Cahn-Hilliard relaxation", its F_x only), and stokes fast with mean_force = "keep" (what
+"auto" does with frozen droplets: the packing's push is left for the obstacles and walls to
+take). Under stokes the drag on the asperities and on the walls (`drags`) is compared with
+F_x, and the engine's own net force (Simulation.net_force) with the NumPy one. Each run's name
+selects it:
 
     python studies/yielding/relaxation.py > studies/yielding/relaxation.txt     # all three
     python studies/yielding/relaxation.py stokes-fast imposed-fast              # a subset
@@ -60,6 +65,21 @@ def net_forces(sim: rustdrops.Simulation, frozen: list[int]) -> tuple[float, flo
     return ftot, ffr
 
 
+def drags(sim: rustdrops.Simulation, frozen: list[int]) -> tuple[float, float]:
+    """(obstacle, walls): the x-force the fluid puts on the frozen droplets' Brinkman bodies,
+    sum chi u_x with chi = 100 eta max(phi_f - 0.1 phi0, 0) / phi0 (flow.rs, obstacle_of) and
+    u_x at the sites from the two faces beside each, and on the two walls, eta u_x / (1/2) on
+    the rows next to them (no slip half a site away). In a steady Stokes flow their sum is the
+    droplets' force kept in the solve plus G L Lx."""
+    cfg = sim.config
+    phi0 = 2.0
+    chi = sum(100.0 * cfg.eta * np.maximum(sim.field(k) - 0.1 * phi0, 0.0) / phi0
+              for k in frozen)
+    ux = sim.velocity()[0]
+    us = 0.5 * (ux + np.roll(ux, -1, axis=1))
+    return float((chi * us).sum()), float(2.0 * cfg.eta * (ux[0].sum() + ux[-1].sum()))
+
+
 def main() -> None:
     sc = scenes.rough_scene(PHI, 0, L)
     frozen = sc["frozen"]
@@ -78,19 +98,22 @@ def main() -> None:
           f"G L Lx = {drive_min:.4e}; Q_rough(Pe_min) = {q_rough_min:.4e}; Pe V = "
           f"{PE_MIN * V:.4e}; the Pe d = 50 drive: G L Lx = {g_50 * L * base.Lx_:.4e}")
     mobile = [i for i in range(base.n_droplets) if i not in frozen]
-    runs = (("stokes-fast", base.replace(numerics="fast"), 2e5),
-            ("stokes-paper", base.replace(numerics="paper"), 5e4),
-            ("imposed-fast", base.replace(numerics="fast", flow="imposed"), 2e5))
+    runs = (("stokes-fast", base.replace(numerics="fast", mean_force="remove"), 2e5),
+            ("stokes-paper", base.replace(numerics="paper", mean_force="remove"), 5e4),
+            ("imposed-fast", base.replace(numerics="fast", flow="imposed"), 2e5),
+            ("stokes-fast-keep", base.replace(numerics="fast", mean_force="keep"), 2e5))
     for name, cfg, t_end in runs:
         if sys.argv[1:] and name not in sys.argv[1:]:
             continue
         sim = rustdrops.Simulation(cfg)
         series: list[tuple[float, float, float, float]] = []
         t0 = time.perf_counter()
-        print(f"\n## {name} (dt = {cfg.dt_}, {cfg.laplacian_})")
+        print(f"\n## {name} (dt = {cfg.dt_}, {cfg.laplacian_}, mean_force = "
+              f"{cfg.mean_force})")
         print("| t | F_x / (G_min L Lx) | F_frozen / (G_min L Lx) | F_x / (G_50 L Lx) | "
-              "Q / Q_rough(Pe_min) | <v_x> / (Pe_min V) | max overlap | wall s |")
-        print("|---|---|---|---|---|---|---|---|")
+              "Q / Q_rough(Pe_min) | <v_x> / (Pe_min V) | max overlap | obstacle drag / F_x | "
+              "wall drag / F_x | engine F_x / F_x | wall s |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         x_prev = sim.observe().column("x").to_numpy()[mobile]
         first_below: dict[str, float] = {}
         t = 0.0
@@ -112,9 +135,16 @@ def main() -> None:
             ov = float(sim.overlap_density().max())
             series.append((t, rf, rq, rv))
             if t % 5000 == 0 or t <= 2000 or (t <= 50000 and t % 2500 == 0):
+                if cfg.flow == "stokes":
+                    ob, wa = drags(sim, frozen)
+                    nf = sim.net_force()
+                    bal = (f"{ob / fx:+.3f} | {wa / fx:+.3f} | "
+                           f"{(nf[0] if nf else float('nan')) / fx:.6f}")
+                else:
+                    bal = "- | - | -"
                 print(f"| {t:g} | {rf:+.4f} | {ffr / drive_min:+.4f} | "
                       f"{fx / (g_50 * L * base.Lx_):+.2e} | {rq:+.4f} | {rv:+.4f} | {ov:.3g} | "
-                      f"{time.perf_counter() - t0:.0f} |", flush=True)
+                      f"{bal} | {time.perf_counter() - t0:.0f} |", flush=True)
         print(f"# from when each stayed below 1 % of the smallest drive to the end (|F_x|, "
               f"|Q|, |<v_x>|): {first_below or 'none'}")
         a = np.array(series)
