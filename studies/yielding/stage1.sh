@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Stage 1 of the yielding study (docs/yielding.md, section 5): every stage1_*.toml, in two
+# lanes of one worker each (one single-threaded simulation per core), each file's own command
+# (the --out written at the top of the file). Finished points are skipped and a killed point
+# resumes from its checkpoint, so this script can be rerun until every point is done:
+#   bash studies/yielding/stage1.sh          # logs: studies/yielding/logs/stage1_<lane>.log
+set -uo pipefail
+cd "$(dirname "$0")/../.."
+RD=${RUSTDROPS:-rustdrops}
+lane() {
+    local name=$1; shift
+    for f in "$@"; do
+        out=$(sed -n 's/^#   rustdrops sweep .* --out \([^ ]*\) .*/\1/p' "studies/yielding/$f.toml")
+        echo "## $(date -u +%FT%TZ) $f -> $out"
+        "$RD" sweep "studies/yielding/$f.toml" --out "$out" --workers 1 || echo "## $f: exit $?"
+    done > "studies/yielding/logs/stage1_$name.log" 2>&1
+}
+# the main question first (one seed of each packing with its control), then the other seeds,
+# then the smooth walls beside them
+lane a stage1_rough_stokes_phi0.9_s0 stage1_control_rough_stokes_phi0.8_s0 \
+    stage1_rough_stokes_phi0.9_s1 stage1_control_rough_stokes_phi0.8_s1 \
+    stage1_rough_stokes_phi0.9_s2 stage1_control_rough_stokes_phi0.8_s2 \
+    stage1_smooth_stokes_phi0.9 &
+lane b stage1_rough_stokes_phi0.8_s0 stage1_control_rough_stokes_phi0.9_s0 \
+    stage1_rough_stokes_phi0.8_s1 stage1_control_rough_stokes_phi0.9_s1 \
+    stage1_rough_stokes_phi0.8_s2 stage1_control_rough_stokes_phi0.9_s2 \
+    stage1_smooth_stokes_phi0.8 stage1_control_smooth_stokes &
+wait
