@@ -446,3 +446,14 @@ def test_point_overhead_enters_every_point_and_is_measured_per_output_class(tmp_
     assert overhead_key(cfg) == overhead_key(cfg.replace(numerics="fast", d=2.0, Pe=0.5))
     assert overhead_key(cfg) != overhead_key(cfg.replace(L=64))
     assert overhead_key(cfg) != overhead_key(cfg.replace(snapshot_every=0))
+
+
+def test_run_sweep_starts_the_longest_points_first(tmp_path: Path) -> None:
+    """One worker runs the points longest first (site-updates), the order the dry run's
+    packing assumes: the file lists the short point first."""
+    spec = SweepSpec.from_dict({"base": {**TINY, "t_sim": 20}, "sweep": {"layout": ["t_sim"]},
+                                "points": [{"t_sim": [20.0]}, {"t_sim": [200.0]}]})
+    logs: list[str] = []
+    run_sweep(spec, tmp_path, workers=1, log=logs.append)
+    done = [s.split()[1] for s in logs if s.startswith("[")]
+    assert done == ["t_sim=200.0", "t_sim=20.0"]

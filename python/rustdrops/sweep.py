@@ -845,8 +845,9 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
 def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
               workers: int | None = None, reanalyse: bool = False,
               log: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
-    """Run every unfinished point on Dask; returns {relpath: result}. Failed points are
-    recorded (error.txt and sweep_status.parquet) and do not stop the others."""
+    """Run every unfinished point on Dask, the longest (most site-updates) first; returns
+    {relpath: result}. Failed points are recorded (error.txt and sweep_status.parquet) and do
+    not stop the others."""
     from dask.distributed import as_completed
 
     out = Path(out)
@@ -875,13 +876,17 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         unify_observables(out)
         return results
     local = not scheduler and not spec.cluster
+    # longest first (by site-updates), as the dry run's packing assumes: the last point to
+    # start is a short one, so the workers finish together
+    todo.sort(key=lambda p: site_updates(p.config), reverse=True)
     client, cluster = make_client(scheduler, workers if local else None, spec.cluster, log)
     try:
         futs = {}
-        for p in todo:
+        for k, p in enumerate(todo):
             cfg = worker_config(spec, p)
             f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
-                              spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False)
+                              spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False,
+                              priority=len(todo) - k)
             futs[f] = p
         t0 = time.monotonic()
         for k, f in enumerate(as_completed(futs), 1):

@@ -13,16 +13,17 @@ lane() {
         out=$(sed -n 's/^#   rustdrops sweep .* --out \([^ ]*\) .*/\1/p' "studies/yielding/$f.toml")
         echo "## $(date -u +%FT%TZ) $f -> $out"
         "$RD" sweep "studies/yielding/$f.toml" --out "$out" --workers 1 || echo "## $f: exit $?"
-    done > "studies/yielding/logs/stage1_$name.log" 2>&1
+    done >> "studies/yielding/logs/stage1_$name.log" 2>&1
 }
-# the main question first (one seed of each packing with its control), then the other seeds,
-# then the smooth walls beside them
-lane a stage1_rough_stokes_phi0.9_s0 stage1_control_rough_stokes_phi0.8_s0 \
-    stage1_rough_stokes_phi0.9_s1 stage1_control_rough_stokes_phi0.8_s1 \
-    stage1_rough_stokes_phi0.9_s2 stage1_control_rough_stokes_phi0.8_s2 \
-    stage1_smooth_stokes_phi0.9 &
-lane b stage1_rough_stokes_phi0.8_s0 stage1_control_rough_stokes_phi0.9_s0 \
-    stage1_rough_stokes_phi0.8_s1 stage1_control_rough_stokes_phi0.9_s1 \
-    stage1_rough_stokes_phi0.8_s2 stage1_control_rough_stokes_phi0.9_s2 \
-    stage1_smooth_stokes_phi0.8 stage1_control_smooth_stokes &
+# the main question first: each packing's Pe = 0 control, then its points (the sweep runs the
+# longest, smallest-drive points first), one seed of each packing per lane; then the other
+# seeds, then the smooth walls beside them
+lane a stage1_control_rough_stokes_phi0.9_s0 stage1_rough_stokes_phi0.9_s0 \
+    stage1_control_rough_stokes_phi0.9_s1 stage1_rough_stokes_phi0.9_s1 \
+    stage1_control_rough_stokes_phi0.9_s2 stage1_rough_stokes_phi0.9_s2 \
+    stage1_control_smooth_stokes stage1_smooth_stokes_phi0.9 &
+lane b stage1_control_rough_stokes_phi0.8_s0 stage1_rough_stokes_phi0.8_s0 \
+    stage1_control_rough_stokes_phi0.8_s1 stage1_rough_stokes_phi0.8_s1 \
+    stage1_control_rough_stokes_phi0.8_s2 stage1_rough_stokes_phi0.8_s2 \
+    stage1_smooth_stokes_phi0.8 &
 wait
