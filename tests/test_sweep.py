@@ -405,6 +405,15 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
     capsys.readouterr()
     assert main(["phase-diagram", str(tmp_path), "--select", "seed=9"]) == 2
     assert "no runs" in capsys.readouterr().err
+    # the same runs as one Parquet table (a study's own, e.g. control-subtracted, points):
+    # the same boundaries, written beside the table
+    table = tmp_path / "tab" / "points.parquet"
+    table.parent.mkdir()
+    load_results(tmp_path).write_parquet(table)
+    assert main(["phase-diagram", str(table), "--bootstrap", "50"]) == 0
+    t2 = pl.read_parquet(table.parent / "phase_boundaries.parquet")
+    assert np.allclose(t2.filter(pl.col("boundary") == "yield")["Pe_d"].to_numpy(), 0.4,
+                       rtol=0.02)
 
 
 def test_slurm_section_builds_a_job_script() -> None:

@@ -50,7 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "DIR/phase_boundaries.parquet, DIR/phase_diagram.png and DIR/Pe_star.png; prints the "
         "mean Pe*d of each boundary (paper: 0.39 yielding, 3.55 string-like).",
     )
-    q.add_argument("dir", type=Path, help="sweep directory (holds */observables.parquet)")
+    q.add_argument("dir", type=Path, help="sweep directory (holds */observables.parquet), or a "
+                   "Parquet table with one row per run and columns d, Pe and the observables "
+                   "(e.g. studies/yielding/analyse.py's control-subtracted points.parquet)")
     q.add_argument("--yield-observable", default="V_par", help="default: V_par")
     q.add_argument("--yield-threshold", type=float, default=2.5e-3, help="default: 2.5e-3")
     q.add_argument("--string-observable", default="gamma2", help="default: gamma2")
@@ -58,7 +60,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--bootstrap", type=int, default=500, help="resamples (default 500)")
     q.add_argument("--seed", type=int, default=0, help="bootstrap RNG seed")
     q.add_argument("--out", type=Path, default=None,
-                   help="where to write the table and figures (default: DIR)")
+                   help="where to write the table and figures (default: DIR, or the table's "
+                   "folder)")
     q.add_argument("--select", action="append", default=[], metavar="KEY=VALUE",
                    help="use only the runs with this value of a column (repeatable), e.g. "
                    "--select L=128; all runs at one (d, Pe) are otherwise treated as seeds")

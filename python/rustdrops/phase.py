@@ -201,14 +201,15 @@ def fss_fit(L: Sequence[float], pe: Sequence[float], psi: Sequence[float],
 # ---------------------------------------------------------------------------- from a sweep
 def _columns(out: Path, names: Sequence[str], select: dict[str, Any] | None = None
              ) -> dict[str, np.ndarray]:
-    """Columns of a sweep's table, keeping only the rows where each ``select`` key equals
-    its value (e.g. {"L": 128}: runs at the same (d, Pe) count as seeds otherwise)."""
+    """Columns of a sweep's table (or of a Parquet table given as a file: one row per run,
+    e.g. a study's control-subtracted points), keeping only the rows where each ``select`` key
+    equals its value (e.g. {"L": 128}: runs at the same (d, Pe) count as seeds otherwise)."""
     import polars as pl
 
     from .errors import ConfigError
     from .sweep import load_results
 
-    df = load_results(out)
+    df = pl.read_parquet(out) if out.is_file() else load_results(out)
     for k, v in (select or {}).items():
         if k not in df.columns:
             raise ConfigError(f"--select: no column {k!r} in the sweep table", "--select")
@@ -331,7 +332,7 @@ def plot_pe_star(res: dict[str, Any], path: Path) -> None:
 
 
 def phase_diagram_command(args: argparse.Namespace) -> int:
-    out = args.out or args.dir
+    out = args.out or (args.dir.parent if args.dir.is_file() else args.dir)
     out.mkdir(parents=True, exist_ok=True)
     from .config import parse_value
     from .errors import ConfigError

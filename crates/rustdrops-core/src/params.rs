@@ -1552,12 +1552,6 @@ pub fn deformation_growth(ped: f64) -> f64 {
     GROWTH[3] + slope * (x - lx[3])
 }
 
-/// Default subdomain side: the larger of (a) the droplet diameter plus a margin of 4 xi on
-/// each side for the interface tail (2R + 8 xi: 32 for R = 8, xi = 2), and (b) twice the
-/// sheared half-width R + xi + R g(Pe*d) (g = [`deformation_growth`]) plus 4 sites on each
-/// side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
-/// rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
-/// (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1).
 /// The default `flow_every`: the flow between solves lags the droplets by up to
 /// (flow_every - 1) steps, an error that scales like (flow_every - 1) / eta (the droplets' own
 /// flow is sigma / eta), so the rule keeps that ratio near 1/50. Measured
@@ -1570,6 +1564,14 @@ pub fn auto_flow_every(eta: f64) -> usize {
     ((eta / 50.0).floor() as usize).clamp(1, 16)
 }
 
+/// Default subdomain side: the larger of (a) the droplet diameter plus a margin of 4 xi on
+/// each side for the interface tail (2R + 8 xi: 32 for R = 8, xi = 2), and (b) twice the
+/// sheared half-width R + xi + R g(Pe*d) (g = [`deformation_growth`]) plus 4 sites on each
+/// side for the recentring offset (up to 2 sites) and excursions beyond the measured maximum;
+/// rounded up to an even number. For R = 8, xi = 2: 32 up to Pe*d of about 4, 34-36 above
+/// (a 32-site box let a droplet escape at Pe*d = 12.8, d = 0.1).
+/// g(Pe*d) was measured at L = 128; the wall shear rate is 4 Pe V / L, so at another L the
+/// same Pe*d shears harder or softer (not read here: docs/performance.md, issue 12 "Open").
 pub fn auto_l_sub(r: f64, xi: f64, ped: f64) -> usize {
     let tail = 2.0 * r + 8.0 * xi;
     let sheared = 2.0 * (r + xi + r * deformation_growth(ped)) + 8.0;
