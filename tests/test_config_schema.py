@@ -39,7 +39,7 @@ def test_fields_are_the_engine_schema() -> None:
 def test_groups() -> None:
     assert group_keys("physics") == ("L", "Lx", "R", "xi", "eps", "M", "d", "Pe",
                                      "packing_fraction", "dynamics", "area_constraint", "mu_area",
-                                     "flow", "eta", "friction")
+                                     "flow", "eta", "friction", "mean_force")
     assert group_keys("numerics") == ("numerics", "dt", "L_sub", "subdomain_bc", "laplacian",
                                       "advection", "integrator", "flow_every", "target_error")
     assert group_keys("run_control") == ("t_relax", "t_sim", "sample_every", "seed", "centers",
