@@ -15,6 +15,7 @@ import polars as pl
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+import rustdrops
 from rustdrops import Config
 from rustdrops.cli import main
 from rustdrops.errors import ConfigError
@@ -466,3 +467,37 @@ def test_run_sweep_starts_the_longest_points_first(tmp_path: Path) -> None:
     run_sweep(spec, tmp_path, workers=1, log=logs.append)
     done = [s.split()[1] for s in logs if s.startswith("[")]
     assert done == ["t_sim=200.0", "t_sim=20.0"]
+
+
+def test_shared_relaxation_gives_the_same_bytes(tmp_path: Path) -> None:
+    """[sweep] share_relaxation: points that differ only in Pe start from one relaxation made
+    once; their trajectories are the bytes of points that relaxed themselves."""
+    base = {**TINY, "t_relax": 30, "t_sim": 60}
+    spec = {"base": base, "grid": {"Pe": [1.0, 3.0]}}
+    shared = SweepSpec.from_dict({**spec, "sweep": {"share_relaxation": True}})
+    logs: list[str] = []
+    run_sweep(shared, tmp_path / "s", workers=1, log=logs.append)
+    run_sweep(SweepSpec.from_dict(spec), tmp_path / "o", workers=1, log=lambda s: None)
+    assert any("2 points share 1 relaxation" in s for s in logs)
+    assert len(list((tmp_path / "s" / "_relaxed").glob("*.bin"))) == 1
+    for pe in ("Pe=1.0", "Pe=3.0"):
+        a = pq.read_table(tmp_path / "s" / pe / "trajectory.parquet")
+        b = pq.read_table(tmp_path / "o" / pe / "trajectory.parquet")
+        assert a.equals(b)
+    with pytest.raises(ConfigError, match="share_relaxation: must be true or false"):
+        SweepSpec.from_dict({**spec, "sweep": {"share_relaxation": "yes"}})
+
+
+def test_load_relaxed_refuses_another_config_or_flow_time() -> None:
+    from rustdrops.errors import CheckpointError
+    from rustdrops.run import relaxed_state
+
+    cfg = Config(**{**TINY, "t_relax": 10})
+    state = relaxed_state(cfg.replace(Pe=0.0))
+    sim = rustdrops.Simulation(cfg.replace(Pe=5.0))
+    sim.load_relaxed(state)  # Pe is not read by the relaxation
+    with pytest.raises(CheckpointError, match="d = "):
+        rustdrops.Simulation(cfg.replace(d=1.0)).load_relaxed(state)
+    sim.advance(2)
+    with pytest.raises(CheckpointError, match="flow time"):
+        rustdrops.Simulation(cfg).load_relaxed(sim.state_bytes())

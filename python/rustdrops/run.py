@@ -34,7 +34,7 @@ import tomli_w
 
 from . import __version__
 from .config import Config
-from .errors import CheckpointError, SimulationError
+from .errors import CheckpointError, ConfigError, SimulationError
 from .observers import (
     Observer,
     PartsWriter,
@@ -102,6 +102,29 @@ class Progress:
             sys.stderr.write("\n")
 
 
+def _relax(sim: Simulation, cfg: Config, bar: Progress | None = None) -> None:
+    """A run's relaxation: t_relax at Pe = 0, in slices of whole steps (the bar moves)."""
+    dt = float(sim.config.dt_)
+    total = round(cfg.t_relax / dt)
+    n_sl = max(1, min(100, total, int(cfg.t_relax // max(cfg.sample_every, 1))))
+    done_steps = 0
+    for k in range(n_sl):
+        n = total // n_sl + (1 if k < total % n_sl else 0)
+        sim.relax(n * dt)
+        done_steps += n
+        if bar is not None:
+            bar.update(done_steps * dt)
+
+
+def relaxed_state(config: Config) -> bytes:
+    """The state after ``config``'s relaxation, as :func:`run` would reach it (for
+    ``run(..., relaxed=)``): the same bytes for every config that differs only in Pe."""
+    sim = Simulation(config)
+    if config.t_relax > 0:
+        _relax(sim, config)
+    return sim.state_bytes()
+
+
 def run(
     config: Config | None = None,
     out: str | Path | None = None,
@@ -110,12 +133,16 @@ def run(
     progress: bool | None = False,
     on_sample: Callable[[int, int], None] | None = None,
     observers: list[Observer] | None = None,
+    relaxed: bytes | None = None,
 ) -> pa.Table:
     """Run a scene and return its trajectory table; with ``out``, write the run directory.
 
     ``resume`` continues from ``out/checkpoint.bin`` if it exists (else starts afresh).
     ``observers`` are sampled besides the config's own (:func:`observers.default_observers`),
-    each written to ``out/<kind>.parquet`` (see :mod:`rustdrops.observers`).
+    each written to ``out/<kind>.parquet`` (see :mod:`rustdrops.observers`). ``relaxed``: the
+    state of this config's relaxation made elsewhere (:func:`relaxed_state`, e.g. shared by the
+    points of a sweep that differ only in Pe); a fresh run starts from it instead of relaxing,
+    to the same bytes.
     """
     cfg = config if config is not None else Config()
     outdir = Path(out) if out is not None else None
@@ -165,17 +192,15 @@ def run(
         cfg.save(outdir / "config.toml")
 
     bar = Progress(cfg.t_relax + cfg.t_sim, "rustdrops run", progress if progress else False)
+    if relaxed is not None and done == 0 and cfg.t_relax > 0 and cfg.target_error is None:
+        sim.load_relaxed(relaxed)
+        if sim._e.relax_steps != round(cfg.t_relax / float(sim.config.dt_)):
+            raise ConfigError(f"relaxed: the state relaxed {sim._e.relax_steps} steps, t_relax = "
+                              f"{cfg.t_relax:g} is {round(cfg.t_relax / float(sim.config.dt_))}",
+                              "t_relax")
+        bar.update(cfg.t_relax)
     if done == 0 and sim.t == 0 and sim._e.relax_steps == 0 and cfg.t_relax > 0:
-        # relax in slices of whole steps so the progress bar moves
-        dt = float(sim.config.dt_)
-        total = round(cfg.t_relax / dt)
-        n_sl = max(1, min(100, total, int(cfg.t_relax // max(cfg.sample_every, 1))))
-        done_steps = 0
-        for k in range(n_sl):
-            n = total // n_sl + (1 if k < total % n_sl else 0)
-            sim.relax(n * dt)
-            done_steps += n
-            bar.update(done_steps * dt)
+        _relax(sim, cfg, bar)
     if cfg.target_error is not None and choice is None:
         choice = select_dt(sim, run_cfg, cfg.target_error)
         chosen = Simulation(run_cfg.replace(dt=choice.dt))

@@ -173,6 +173,14 @@ class Simulation:
     def load_state(self, data: bytes) -> None:
         self._e.load_bytes(data)
 
+    def load_relaxed(self, data: bytes) -> None:
+        """Start from the :meth:`state_bytes` of a simulation that has only relaxed (no flow
+        time) and whose config differs from this one at most in ``Pe``: the fields, boxes,
+        clocks and flow state, exactly as if this simulation had relaxed itself (the
+        relaxation has no drive, so it does not read Pe). Refused (``CheckpointError``) for
+        another config or a state with flow time."""
+        self._e.load_relaxed(data)
+
     def load_fields(self, data: bytes) -> None:
         """Load the fields and box positions of a state saved by :meth:`state_bytes` under other
         numerics (dt, laplacian, advection, ...; same droplets and box size) and reset the

@@ -23,6 +23,8 @@ A sweep file (TOML)::
     layout = ["d", "Pe", "seed"]   # directory key order (default: points keys, then grid keys)
     checkpoint_every = 2000        # default: about a tenth of t_sim
     threads = 1                    # engine threads per point (default 1: one per Dask worker)
+    share_relaxation = false       # true: points that differ only in Pe (and outputs) start
+                                   # from one relaxation, made once (OUT/_relaxed/), same bytes
 
     [cluster]                   # optional: SLURM via dask_jobqueue (pip install 'rustdrops[slurm]')
     type = "slurm"
@@ -44,6 +46,7 @@ it). ``OUT/sweep_status.parquet`` lists every point's status, time and error.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
@@ -128,9 +131,12 @@ class SweepSpec:
             if k not in ("t_eq",):
                 raise ConfigError(f"analysis.{k}: unknown key (allowed: t_eq)", k)
         for k in self.sweep:
-            if k not in ("layout", "checkpoint_every", "threads"):
+            if k not in ("layout", "checkpoint_every", "threads", "share_relaxation"):
                 raise ConfigError(f"sweep.{k}: unknown key (allowed: layout, checkpoint_every, "
-                                  "threads)", k)
+                                  "threads, share_relaxation)", k)
+        if not isinstance(self.sweep.get("share_relaxation", False), bool):
+            raise ConfigError("sweep.share_relaxation: must be true or false, got "
+                              f"{self.sweep['share_relaxation']!r}", "share_relaxation")
 
     @property
     def t_eq(self) -> float | None:
@@ -271,10 +277,46 @@ def analyse_point(run_dir: Path, values: dict[str, Any], t_eq: float | None) -> 
     return {k: row.get(k) for k in ("V_par", "gamma2", "Psi_prime") if k in row}
 
 
+#: config keys that a run's relaxation does not read (besides Pe: no drive while relaxing)
+NOT_IN_RELAXATION = ("Pe", "t_sim", "overlap_every", "snapshot_every", "checkpoint_every",
+                     "flush_every", "overlap_dy", "threads")
+
+
+def relax_config(cfg: Config) -> Config:
+    """The config whose relaxation every point that differs from ``cfg`` only in the keys of
+    :data:`NOT_IN_RELAXATION` shares: Pe = 0, and the keys whose defaults read Pe or the
+    run's outputs (the box side, dt, stencil) fixed at ``cfg``'s resolved values."""
+    return cfg.replace(Pe=0.0, L_sub=cfg.L_sub_, dt=cfg.dt_, laplacian=cfg.laplacian_,
+                       t_sim=0.0, overlap_every=0, snapshot_every=0, checkpoint_every=0,
+                       threads=1)
+
+
+def relax_key(cfg: Config) -> str:
+    d = relax_config(cfg).to_dict()
+    return json.dumps({k: v for k, v in sorted(d.items()) if k not in NOT_IN_RELAXATION},
+                      sort_keys=True, default=str)
+
+
+def make_relaxed(cfg_dict: dict[str, Any], path: str) -> str:
+    """Relax ``cfg_dict`` (a :func:`relax_config`) once and keep its state in ``path`` (a
+    re-run finds it there); returns the path. Runs on a Dask worker."""
+    from .run import relaxed_state
+
+    p = Path(path)
+    if not p.is_file():
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(p.name + f".tmp{os.getpid()}")
+        tmp.write_bytes(relaxed_state(Config.from_dict(cfg_dict)))
+        os.replace(tmp, p)
+    return str(p)
+
+
 def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
-              t_eq: float | None, reanalyse: bool = False) -> dict[str, Any]:
-    """Run (or resume) one point and analyse it. Runs on a Dask worker; never raises: a
-    failure is written to run_dir/error.txt and returned."""
+              t_eq: float | None, reanalyse: bool = False,
+              relaxed: str | None = None) -> dict[str, Any]:
+    """Run (or resume) one point and analyse it; a fresh point starts from the relaxed state
+    in the file ``relaxed`` if given (:func:`make_relaxed`). Runs on a Dask worker; never
+    raises: a failure is written to run_dir/error.txt and returned."""
     from .run import run
 
     d = Path(run_dir)
@@ -291,10 +333,11 @@ def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
         if state == "done" and not reanalyse:
             res.update(status="skipped")
             return res
+        start = Path(relaxed).read_bytes() if relaxed else None
         if state == "failed":  # start it again from scratch (its partial outputs go)
-            run(cfg, d, resume=False)
+            run(cfg, d, resume=False, relaxed=start)
         elif state != "done" or not (d / "trajectory.parquet").is_file():
-            run(cfg, d, resume=True)
+            run(cfg, d, resume=True, relaxed=start)
         res.update(analyse_point(d, values, t_eq))
         (d / "error.txt").unlink(missing_ok=True)
         res["status"] = "resumed" if state == "resume" else "done"
@@ -881,11 +924,36 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     todo.sort(key=lambda p: site_updates(p.config), reverse=True)
     client, cluster = make_client(scheduler, workers if local else None, spec.cluster, log)
     try:
+        # [sweep] share_relaxation: the fresh points that differ only in Pe (and outputs)
+        # start from one relaxation, made once per group before them
+        relax_of: dict[str, Any] = {}
+        if spec.sweep.get("share_relaxation", False):
+            groups: dict[str, list[Point]] = {}
+            for p in todo:
+                cfg = worker_config(spec, p)
+                if (cfg.t_relax > 0 and cfg.target_error is None
+                        and point_state(out / p.relpath) in ("new", "failed")):
+                    groups.setdefault(relax_key(cfg), []).append(p)
+            for key, ps in groups.items():
+                if len(ps) < 2:
+                    continue
+                name = hashlib.sha256(key.encode()).hexdigest()[:16]
+                rcfg = relax_config(worker_config(spec, ps[0]))
+                fut = client.submit(make_relaxed, rcfg.to_dict(),
+                                    str(out / "_relaxed" / f"{name}.bin"),
+                                    key=f"relax-{name}", pure=False, priority=len(todo) + 1)
+                for p in ps:
+                    relax_of[p.relpath] = fut
+            if relax_of:
+                log(f"sweep: {len(relax_of)} points share "
+                    f"{len({id(f) for f in relax_of.values()})} relaxation(s) "
+                    f"({out / '_relaxed'})")
         futs = {}
         for k, p in enumerate(todo):
             cfg = worker_config(spec, p)
             f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
-                              spec.t_eq, reanalyse, key=f"point-{p.relpath}", pure=False,
+                              spec.t_eq, reanalyse, relax_of.get(p.relpath),
+                              key=f"point-{p.relpath}", pure=False,
                               priority=len(todo) - k)
             futs[f] = p
         t0 = time.monotonic()

@@ -1142,23 +1142,42 @@ impl Simulation {
 
     /// Restore a state written by `to_bytes` into a simulation built from the same parameters.
     pub fn load_bytes(&mut self, data: &[u8]) -> Result<()> {
-        self.load_bytes_impl(data, true)
+        self.load_bytes_impl(data, true, true)
     }
 
     /// Load the fields and box positions of a state written by `to_bytes` under other numerics
     /// (dt, stencil, advection, ...; droplet count and box size must match) and reset both
     /// clocks to zero: for studies that restart one relaxed state with several integrators.
     pub fn load_fields(&mut self, data: &[u8]) -> Result<()> {
-        self.load_bytes_impl(data, false)?;
+        self.load_bytes_impl(data, false, false)?;
         self.step = 0;
         self.relax_steps = 0;
         Ok(())
     }
 
-    fn load_bytes_impl(&mut self, data: &[u8], strict: bool) -> Result<()> {
+    /// Start from a state written by `to_bytes` after a relaxation of a simulation whose
+    /// parameters differ from these at most in Pe (the relaxation does not read it: no drive
+    /// until the flow is on): the fields, boxes, clocks and flow state, as if this simulation
+    /// had relaxed itself. Refused if the state has flow time (`step > 0`).
+    pub fn load_relaxed(&mut self, data: &[u8]) -> Result<()> {
+        let (hdr, _) = crate::checkpoint::decode_header(data)?;
+        let mut same = self.params.clone();
+        same.pe = hdr.to_params()?.pe;
+        hdr.check_params(&same)?;
+        if hdr.run_field("step")? != 0 {
+            return Err(Error::Checkpoint(
+                "a relaxed state must not have flow time (step > 0)".to_string(),
+            ));
+        }
+        self.load_bytes_impl(data, false, true)
+    }
+
+    /// `check`: the parameters must be these, bit for bit; `flow`: the flow provider's state
+    /// is restored too (same flow model and channel).
+    fn load_bytes_impl(&mut self, data: &[u8], check: bool, flow: bool) -> Result<()> {
         let bad = |m: &str| Error::Checkpoint(m.to_string());
         let (hdr, used) = crate::checkpoint::decode_header(data)?;
-        if strict {
+        if check {
             hdr.check_params(&self.params)?;
         }
         let mut pos = used;
@@ -1191,7 +1210,7 @@ impl Simulation {
         }
         let flow_len = hdr.run_field("flow_state").unwrap_or(0) as usize;
         let flow_state = take(flow_len)?;
-        if strict {
+        if flow {
             self.flow.load_state(flow_state)?;
         }
         self.boxes = boxes;

@@ -626,6 +626,12 @@ impl Engine {
         self.sim.load_bytes(data).map_err(|e| raise(py, e))
     }
 
+    /// A relaxed state (no flow time) of a simulation that differs from this one at most in
+    /// Pe: fields, boxes, clocks and flow state, as if this one had relaxed.
+    fn load_relaxed(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
+        self.sim.load_relaxed(data).map_err(|e| raise(py, e))
+    }
+
     /// Fields and box positions of a state saved under other numerics (dt, stencil, ...);
     /// clocks reset to zero. For work-precision studies.
     fn load_fields(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
