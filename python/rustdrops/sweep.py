@@ -56,7 +56,7 @@ import time
 import tomllib
 import traceback
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -612,7 +612,7 @@ def measure_overhead(cfg: Config, cost: StepCost,
     n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
     k2 = max(4, min(n_total, OVERHEAD_MAX_SAMPLES))
     k1 = max(2, k2 // 10)
-    bare = StepCost(**{**asdict(cost), "s_per_point": 0.0, "s_per_output_sample": 0.0})
+    bare = replace(cost, s_per_point=0.0, s_per_output_sample=0.0)
     over: dict[int, float] = {}
     tmp = Path(tempfile.mkdtemp(prefix="rustdrops-overhead-"))
     try:
@@ -811,8 +811,7 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
                 ref = max(group, key=lambda c: _run_dt(c["config"]))
                 fixed, per = measure_overhead(ref["config"], ref["cost"], log=log)
                 for c in group:
-                    c["cost"] = StepCost(**{**asdict(c["cost"]), "s_per_point": fixed,
-                                            "s_per_output_sample": per})
+                    c["cost"] = replace(c["cost"], s_per_point=fixed, s_per_output_sample=per)
     t_measure = time.perf_counter() - t_measure
     by_index = {c["class"]: c for c in classes.values()}
 

@@ -80,12 +80,17 @@ class Run:
         m = _window(self.flux[0], lo, hi)
         return float(self.flux[1][m].mean()) if m.any() else math.nan
 
-    def gamma2(self, lo: float, hi: float) -> float:
+    def gamma2(self, windows: list[tuple[float, float]]) -> list[float]:
+        """The mobile droplets' speed kurtosis over each window (the trajectory read once)."""
         tr = pl.read_parquet(self.dir / "trajectory.parquet", columns=["t", "droplet", "vx", "vy"])
-        tr = tr.filter((pl.col("t") >= lo) & (pl.col("t") <= hi)
-                       & ~pl.col("droplet").is_in(list(self.cfg.frozen)))
+        tr = tr.filter(~pl.col("droplet").is_in(list(self.cfg.frozen)))
+        t = tr["t"].to_numpy()
         speed = np.hypot(tr["vx"].to_numpy(), tr["vy"].to_numpy())
-        return excess_kurtosis(speed) if speed.size > 3 else math.nan
+        out = []
+        for lo, hi in windows:
+            v = speed[_window(t, lo, hi)]
+            out.append(excess_kurtosis(v) if v.size > 3 else math.nan)
+        return out
 
 
 def family_of(run_dir: Path, root: Path) -> str:
@@ -129,7 +134,8 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
             Q=q[0], Q_ctrl=qc[0], dQ_rel=dq / q0, dQ_rough=dq / q0r,
             dQ_rough_h1=(q[1] - qc[1]) / q0r, dQ_rough_h2=(q[2] - qc[2]) / q0r,
             sigma_w=G * cfg.L / 2, gamma_w=6 * dq / cfg.L**2,
-            gamma2=r.gamma2(lo, hi), gamma2_h1=r.gamma2(lo, mid), gamma2_h2=r.gamma2(mid, hi),
+            **dict(zip(("gamma2", "gamma2_h1", "gamma2_h2"),
+                       r.gamma2([(lo, hi), (lo, mid), (mid, hi)]), strict=True)),
             path=str(r.dir)))
     table = pl.DataFrame(rows) if rows else pl.DataFrame()
     if table.is_empty():
