@@ -26,6 +26,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage1_*.toml: the d = 0.5 points of rough_stokes_phi0.8/0.9, smooth_stokes_phi0.8/0.9 and
   their controls, with the same --out directories as the full files (docs/yielding.md:
   recommended order);
+* stage2_rough_stokes_phi<Phi>_s<seed>.toml: stage 2, d = 0.5, Phi = 0.8, 0.9, relaxed 5e5
+  once per placement (`share_relaxation`), its Pe = 0 control a point of the same sweep,
+  Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -58,6 +61,8 @@ MODELS = {"dry": {"flow": "imposed"}, "stokes": {"flow": "stokes"},
           "stokes10": {"flow": "stokes", "eta": 6800.0}}
 T_RELAX = 50000
 T_CONTROL = 800000
+T_RELAX2 = 500000  # stage 2's shared relaxation
+T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
 
 
 def t_sim(ped: float) -> int:
@@ -185,6 +190,23 @@ def main() -> None:
                      "sweep": {"layout": ["packing_fraction", "d", "seed"]}},
           "stage 1: the d = 0.5, Phi = 0.8, 0.9 points of control_smooth_stokes")
     names.append(n)
+    # stage 2 (docs/yielding.md, section 8): the controls' creep lasts ~5e5, so each placement
+    # is relaxed T_RELAX2 once (share_relaxation) and its Pe = 0 control runs inside the same
+    # sweep (the same relaxed state; analyse.py and the phase diagram leave Pe = 0 out). Pe d
+    # <= 3.2 keeps every point at the control's box side (L_sub = 32), hence one relaxation.
+    for phi in (0.8, 0.9):
+        for s in SEEDS:
+            b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
+                     **scenes.rough_scene(phi, s))
+            b["t_relax"] = T_RELAX2
+            pts = [{"t_sim": T_STAGE2_LONG, "Pe": [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]},
+                   {"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(0.8, 0.5), pe_of(3.2, 0.5)]}]
+            n, o = f"stage2_rough_stokes_phi{phi}_s{s}", f"stage2_rough_stokes_phi{phi}/s{s}"
+            write(od, n, o, {"base": b, "points": pts,
+                             "sweep": {"layout": layout, "share_relaxation": True}},
+                  f"stage 2: rough_stokes_phi{phi}_s{s} at d = 0.5 relaxed {T_RELAX2:.0e} "
+                  "(shared), with its Pe = 0 control")
+            names.append(n)
     # the fast numerics checked against the paper's on the main question's scene
     sc = scenes.rough_scene(0.8, 0)
     n, o = "check_paper_rough_stokes_phi0.8_s0", "check_paper_rough_stokes_phi0.8/s0"
