@@ -488,6 +488,39 @@ def test_shared_relaxation_gives_the_same_bytes(tmp_path: Path) -> None:
         SweepSpec.from_dict({**spec, "sweep": {"share_relaxation": "yes"}})
 
 
+def test_dry_run_counts_a_shared_relaxation_once(tmp_path: Path) -> None:
+    # three points that differ only in Pe and one at another d (its own relaxation, alone)
+    base = {**TINY, "t_relax": 50, "snapshot_every": 0, "overlap_every": 0}
+    plain = {"base": base, "points": [{"d": 1.0, "Pe": [1.0, 2.0, 3.0]},
+                                      {"d": 0.5, "Pe": [1.0]}]}
+    shared = SweepSpec.from_dict({**plain, "sweep": {"share_relaxation": True}})
+    s_step = 5e-3
+
+    def fake(cfg: Config) -> StepCost:
+        return _fake_cost(s_step)
+
+    logs: list[str] = []
+    res = dry_run(shared, tmp_path / "o", workers=1, log=logs.append, measure=fake)
+    ref = dry_run(SweepSpec.from_dict(plain), tmp_path / "o", workers=1, log=lambda s: None,
+                  measure=fake)
+    relax = [k for k in res["estimates"] if k.startswith("_relaxed/")]
+    assert len(relax) == 1  # the lone d = 0.5 point relaxes itself, as run_sweep does
+    one = (50 / 1.0) * s_step / 2  # 50 relax steps at half the cost (_fake_cost)
+    assert res["estimates"][relax[0]] == pytest.approx(one)
+    for p in expand(shared):
+        own = p.values["d"] == 0.5
+        assert res["estimates"][p.relpath] == pytest.approx(
+            ref["estimates"][p.relpath] - (0.0 if own else one))
+    assert res["core_seconds"] == pytest.approx(ref["core_seconds"] - 2 * one)
+    assert any("shared by 3" in s for s in logs)
+    # once the shared state exists it costs nothing more
+    (tmp_path / "o" / relax[0]).parent.mkdir(parents=True)
+    (tmp_path / "o" / f"{relax[0]}.bin").write_bytes(b"state")
+    again = dry_run(shared, tmp_path / "o", workers=1, log=lambda s: None, measure=fake)
+    assert relax[0] not in again["estimates"]
+    assert again["core_seconds"] == pytest.approx(ref["core_seconds"] - 3 * one)
+
+
 def test_load_relaxed_refuses_another_config_or_flow_time() -> None:
     from rustdrops.errors import CheckpointError
     from rustdrops.run import relaxed_state

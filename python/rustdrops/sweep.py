@@ -297,6 +297,23 @@ def relax_key(cfg: Config) -> str:
                       sort_keys=True, default=str)
 
 
+def shared_relaxations(spec: SweepSpec, points: list[Point], out: Path
+                       ) -> dict[str, list[Point]]:
+    """Under ``[sweep] share_relaxation``: the groups of fresh points (new or failed, with a
+    relaxation and no dt pilot) that share one relaxation, by its file name in
+    ``out/_relaxed/`` (a hash of :func:`relax_key`); groups of one relax on their own."""
+    if not spec.sweep.get("share_relaxation", False):
+        return {}
+    groups: dict[str, list[Point]] = {}
+    for p in points:
+        cfg = worker_config(spec, p)
+        if (cfg.t_relax > 0 and cfg.target_error is None
+                and point_state(out / p.relpath) in ("new", "failed")):
+            name = hashlib.sha256(relax_key(cfg).encode()).hexdigest()[:16]
+            groups.setdefault(name, []).append(p)
+    return {k: v for k, v in groups.items() if len(v) >= 2}
+
+
 def make_relaxed(cfg_dict: dict[str, Any], path: str) -> str:
     """Relax ``cfg_dict`` (a :func:`relax_config`) once and keep its state in ``path`` (a
     re-run finds it there); returns the path. Runs on a Dask worker."""
@@ -353,9 +370,9 @@ def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
 
 
 # ---------------------------------------------------------------------------- cost
-def site_updates(cfg: Config) -> float:
-    """N droplets x L_sub^2 x time steps (relaxation included)."""
-    steps = math.ceil((cfg.t_relax + cfg.t_sim) / cfg.dt_)
+def site_updates(cfg: Config, relax: bool = True) -> float:
+    """N droplets x L_sub^2 x time steps (relaxation included unless ``relax=False``)."""
+    steps = math.ceil(((cfg.t_relax if relax else 0.0) + cfg.t_sim) / cfg.dt_)
     return float(cfg.n_droplets * cfg.L_sub_**2 * steps)
 
 
@@ -444,15 +461,16 @@ class StepCost:
     s_per_point: float = 0.0
     s_per_output_sample: float = 0.0
 
-    def point_seconds(self, cfg: Config, t_done: float = 0.0, samples_done: int = 0) -> float:
+    def point_seconds(self, cfg: Config, t_done: float = 0.0, samples_done: int = 0,
+                      relax: bool = True) -> float:
         """Estimated wall seconds of a run of ``cfg`` (from ``t_done`` time units with the
         flow on and ``samples_done`` samples, for a point resumed from its checkpoint): the
         relaxation, t_sim + 1 time units with the flow on (the last sample's velocity window),
         and every sample, and the point's overhead (its set-up, output files and analysis:
         ``s_per_point`` plus ``s_per_output_sample`` for each of its samples, all of which the
-        analysis reads)."""
+        analysis reads). ``relax=False``: a point that starts from a shared relaxation."""
         dt = _run_dt(cfg)
-        relax = round(cfg.t_relax / dt) if samples_done == 0 else 0
+        n_relax = round(cfg.t_relax / dt) if samples_done == 0 and relax else 0
         flow = max(0, round((cfg.t_sim + 1 - t_done) / dt))
         n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
         left = max(0, n_total - samples_done)
@@ -462,7 +480,7 @@ class StepCost:
             return 0 if not s else -(-n_total // s) - -(-samples_done // s)
 
         heavy = multiples(a) + multiples(b) - (multiples(math.lcm(a, b)) if a and b else 0)
-        return (relax * self.s_per_relax_step + flow * self.s_per_step
+        return (n_relax * self.s_per_relax_step + flow * self.s_per_step
                 + left * self.s_per_sample + heavy * self.s_per_heavy_sample
                 + self.s_per_point + n_total * self.s_per_output_sample)
 
@@ -766,7 +784,9 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
     with only its analysis left as 0), plus each point's overhead (set-up, output files and
     analysis, :func:`measure_overhead`, measured once per :func:`overhead_key` when
     ``overhead`` and ``measure`` is not given). The wall time on the workers is a longest-first
-    packing of the points (they are independent). With ``rate`` (site-updates per second per
+    packing of the points (they are independent). Under ``[sweep] share_relaxation`` each
+    shared relaxation is one item (``estimates["_relaxed/<name>"]``) and its points are
+    estimated without one. With ``rate`` (site-updates per second per
     core) nothing is measured and every point costs ``site_updates / rate``, as before this
     estimate existed.
 
@@ -815,11 +835,34 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
     t_measure = time.perf_counter() - t_measure
     by_index = {c["class"]: c for c in classes.values()}
 
+    # [sweep] share_relaxation: a group's relaxation is counted once (none if its state is
+    # already in out/_relaxed/), its points without one
+    shared = shared_relaxations(spec, todo, out)
+    group_of = {p.relpath: name for name, ps in shared.items() for p in ps}
     total = 0.0
     estimates: dict[str, float] = {}
+    for name, ps in shared.items():
+        p = ps[0]
+        line = f"  {'_relaxed/' + name:40s} "
+        if (out / "_relaxed" / f"{name}.bin").is_file():
+            line += "done     shared by " + str(len(ps))
+        else:
+            su = site_updates(p.config) - site_updates(p.config, relax=False)
+            total += su
+            if rate is not None:
+                est = su / rate
+            else:
+                cost0: StepCost = by_index[member[p.relpath]]["cost"]
+                est = round(p.config.t_relax / _run_dt(p.config)) * cost0.s_per_relax_step
+            estimates[f"_relaxed/{name}"] = est
+            if p.relpath in member:
+                member[f"_relaxed/{name}"] = member[p.relpath]
+            line += f"new      shared by {len(ps)} site-updates={su:.2e}  est {est:.3g} s"
+        log(line)
     for p in points:
         st = states[p.relpath]
-        su = site_updates(p.config)
+        own = p.relpath not in group_of
+        su = site_updates(p.config, relax=own)
         line = (f"  {p.relpath:40s} {st:8s} N={p.config.n_droplets:4d} dt={_run_dt(p.config):g} "
                 f"box={p.config.L_sub_} site-updates={su:.2e}")
         if st != "done":
@@ -831,7 +874,8 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
                 c = by_index[member[p.relpath]]
                 cost: StepCost = c["cost"]
                 t_done, s_done = _progress(out / p.relpath) if st == "resume" else (0.0, 0)
-                est = 0.0 if st == "analyse" else cost.point_seconds(p.config, t_done, s_done)
+                est = 0.0 if st == "analyse" else cost.point_seconds(p.config, t_done, s_done,
+                                                                     relax=own)
                 line += (f"  class {c['class']} ({cost.site_rate:.3g} site-updates/s, "
                          f"{cost.s_per_step:.3g} s/step)  est {est:.3g} s")
             estimates[p.relpath] = est
@@ -926,27 +970,17 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         # [sweep] share_relaxation: the fresh points that differ only in Pe (and outputs)
         # start from one relaxation, made once per group before them
         relax_of: dict[str, Any] = {}
-        if spec.sweep.get("share_relaxation", False):
-            groups: dict[str, list[Point]] = {}
-            for p in todo:
-                cfg = worker_config(spec, p)
-                if (cfg.t_relax > 0 and cfg.target_error is None
-                        and point_state(out / p.relpath) in ("new", "failed")):
-                    groups.setdefault(relax_key(cfg), []).append(p)
-            for key, ps in groups.items():
-                if len(ps) < 2:
-                    continue
-                name = hashlib.sha256(key.encode()).hexdigest()[:16]
-                rcfg = relax_config(worker_config(spec, ps[0]))
-                fut = client.submit(make_relaxed, rcfg.to_dict(),
-                                    str(out / "_relaxed" / f"{name}.bin"),
-                                    key=f"relax-{name}", pure=False, priority=len(todo) + 1)
-                for p in ps:
-                    relax_of[p.relpath] = fut
-            if relax_of:
-                log(f"sweep: {len(relax_of)} points share "
-                    f"{len({id(f) for f in relax_of.values()})} relaxation(s) "
-                    f"({out / '_relaxed'})")
+        for name, ps in shared_relaxations(spec, todo, out).items():
+            rcfg = relax_config(worker_config(spec, ps[0]))
+            fut = client.submit(make_relaxed, rcfg.to_dict(),
+                                str(out / "_relaxed" / f"{name}.bin"),
+                                key=f"relax-{name}", pure=False, priority=len(todo) + 1)
+            for p in ps:
+                relax_of[p.relpath] = fut
+        if relax_of:
+            log(f"sweep: {len(relax_of)} points share "
+                f"{len({id(f) for f in relax_of.values()})} relaxation(s) "
+                f"({out / '_relaxed'})")
         futs = {}
         for k, p in enumerate(todo):
             cfg = worker_config(spec, p)
