@@ -1,0 +1,76 @@
+"""The issue's relaxation criterion on every shared relaxation of the study (issue 13;
+docs/yielding.md, section 8): the mobile droplets' net x-force on the fluid in the relaxed
+state (``Simulation.net_force()``, the push the asperities and walls must take), against the
+force the smallest drive of its sweep puts on the fluid, G_min L Lx. The issue asks for
+|F_x| <= 1 % of it before the drive starts.
+
+    python studies/yielding/relaxed_force.py > studies/yielding/results/relaxed_force.md
+
+Reads runs/<family>/<seed dir>/_relaxed/*.bin with the sweep.toml beside it (a few seconds:
+one solve per state, nothing is stepped).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+from pathlib import Path
+
+import polars as pl
+import rustdrops
+from rustdrops.sweep import SweepSpec, expand, relax_config, relax_key, worker_config
+
+HERE = Path(__file__).parent
+
+
+def rows(root: Path) -> list[dict]:
+    out = []
+    for sweep_file in sorted(root.rglob("sweep.toml")):
+        rel = sweep_file.parent / "_relaxed"
+        if not rel.is_dir():
+            continue
+        spec = SweepSpec.load(sweep_file)
+        by_name: dict[str, list[rustdrops.Config]] = {}
+        for p in expand(spec):
+            cfg = worker_config(spec, p)
+            name = hashlib.sha256(relax_key(cfg).encode()).hexdigest()[:16]
+            by_name.setdefault(name, []).append(cfg)
+        for f in sorted(rel.glob("*.bin")):
+            cfgs = by_name.get(f.stem)
+            if not cfgs:
+                continue
+            rc = relax_config(cfgs[0])
+            sim = rustdrops.Simulation(rc)
+            sim.load_relaxed(f.read_bytes())
+            fx, fy = sim.net_force() or (float("nan"), float("nan"))
+            pe_min = min(c.Pe for c in cfgs if c.Pe > 0)
+            g_min = float(cfgs[0].replace(Pe=pe_min).derived["G"])
+            drive = g_min * rc.L * rc.Lx_
+            out.append(dict(family=str(sweep_file.parent.relative_to(root)),
+                            Phi=rc.packing_fraction, seed=rc.seed, t_relax=rc.t_relax,
+                            Pe_min=pe_min, Pe_min_d=pe_min * rc.d, F_x=fx, F_y=fy,
+                            drive_min=drive, F_x_over_drive=fx / drive,
+                            criterion_met=abs(fx) <= 0.01 * drive))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default=str(HERE / "runs"))
+    ap.add_argument("--out", default=str(HERE / "results"))
+    a = ap.parse_args()
+    t = pl.DataFrame(rows(Path(a.runs)))
+    if t.is_empty():
+        print(f"no shared relaxation under {a.runs}")
+        return
+    Path(a.out).mkdir(parents=True, exist_ok=True)
+    t.write_parquet(Path(a.out) / "relaxed_force.parquet")
+    with pl.Config(tbl_rows=100, tbl_cols=20, tbl_width_chars=200, float_precision=4,
+                   tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
+                   tbl_hide_column_data_types=True):
+        print("## net x-force of the relaxed state against the smallest drive's G L Lx")
+        print(t)
+
+
+if __name__ == "__main__":
+    main()
