@@ -26,6 +26,7 @@ from rustdrops.phase import (
     fss_fit,
     fss_residual,
     pe_d_mean,
+    phase_table,
 )
 from rustdrops.run import run
 from rustdrops.sweep import (
@@ -390,6 +391,14 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
                 pq.write_table(pa.table({"d": [d], "Pe": [pe], "seed": [seed],
                                          "V_par": [v], "gamma2": [g]}),
                                run_dir / "observables.parquet")
+    # a Pe = 0 control beside them is left out (its V_par is the creep, not a response)
+    for seed in (0, 1):
+        ctrl = tmp_path / "d=0.1" / "Pe=0.0" / f"seed={seed}"
+        ctrl.mkdir(parents=True)
+        pq.write_table(pa.table({"d": [0.1], "Pe": [0.0], "seed": [seed], "V_par": [0.0],
+                                 "gamma2": [50.0]}), ctrl / "observables.parquet")
+    data = phase_table(tmp_path, n_boot=5)["data"]
+    assert len(data["Pe"]) == 2 * 2 * 7 and data["Pe"].min() > 0
     assert main(["phase-diagram", str(tmp_path), "--bootstrap", "50"]) == 0
     out = capsys.readouterr().out
     assert "mean Pe*d" in out

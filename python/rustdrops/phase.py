@@ -203,7 +203,8 @@ def _columns(out: Path, names: Sequence[str], select: dict[str, Any] | None = No
              ) -> dict[str, np.ndarray]:
     """Columns of a sweep's table (or of a Parquet table given as a file: one row per run,
     e.g. a study's control-subtracted points), keeping only the rows where each ``select`` key
-    equals its value (e.g. {"L": 128}: runs at the same (d, Pe) count as seeds otherwise)."""
+    equals its value (e.g. {"L": 128}: runs at the same (d, Pe) count as seeds otherwise) and
+    Pe > 0 (Pe = 0 runs are controls)."""
     import polars as pl
 
     from .errors import ConfigError
@@ -216,6 +217,12 @@ def _columns(out: Path, names: Sequence[str], select: dict[str, Any] | None = No
         df = df.filter(pl.col(k) == v)
     if df.height == 0:
         raise ConfigError(f"phase-diagram: no runs in {out} match {select}", "--select")
+    if "Pe" in df.columns:
+        # a Pe = 0 run is a control (nothing drives it; its V_par is the creep of the relaxed
+        # state): it would bracket a crossing between Pe = 0 and the smallest drive
+        df = df.filter(pl.col("Pe").cast(float) > 0)
+        if df.height == 0:
+            raise ConfigError(f"phase-diagram: {out} has only Pe = 0 runs", "Pe")
     missing = [n for n in names if n not in df.columns]
     if missing:
         raise ConfigError(f"phase-diagram: {out} observables lack column(s) {missing} "
