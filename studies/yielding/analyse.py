@@ -19,7 +19,8 @@ Per point (window W = [t_sim/2, t_sim], the default steady state of `analyze`; h
 * ``sigma_w = G L / 2``: the wall stress of the drive (the empty channel's), the flow curve's
   stress axis; ``gamma_w = 6 dQ / L^2``: the Newtonian-equivalent wall shear rate of the flux.
 * ``gamma2`` (the speeds' excess kurtosis over W, mobile droplets) and over the halves, from
-  trajectory.parquet.
+  trajectory.parquet; ``Psi_L``, ``Psi_prime``: the lane order parameters of `analyze`
+  (observables.parquet; the same window W, mobile droplets).
 
 Across seeds (table ``summary``): mean and standard error of dV/Pe, dQ_rough, gamma2 per
 (family, d, Pe), and ``halves_ok``: every seed's |dV_h1 - dV_h2| within 2 standard errors of
@@ -63,6 +64,8 @@ class Run:
         self.cfg = rustdrops.Config.load(d / "config.toml")
         ts = pl.read_parquet(d / "timeseries.parquet", columns=["t", "V_par"])
         self.t, self.vpar = ts["t"].to_numpy(), ts["V_par"].to_numpy()
+        ob = pl.read_parquet(d / "observables.parquet", columns=["Psi_L", "Psi_prime"])
+        self.lanes = (float(ob["Psi_L"][0]), float(ob["Psi_prime"][0]))
         self.flux: tuple[np.ndarray, np.ndarray] | None = None
         prof = d / "profiles.parquet"
         if self.cfg.flow != "imposed" and prof.is_file():
@@ -134,6 +137,7 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
             Q=q[0], Q_ctrl=qc[0], dQ_rel=dq / q0, dQ_rough=dq / q0r,
             dQ_rough_h1=(q[1] - qc[1]) / q0r, dQ_rough_h2=(q[2] - qc[2]) / q0r,
             sigma_w=G * cfg.L / 2, gamma_w=6 * dq / cfg.L**2,
+            Psi_L=r.lanes[0], Psi_prime=r.lanes[1],
             **dict(zip(("gamma2", "gamma2_h1", "gamma2_h2"),
                        r.gamma2([(lo, hi), (lo, mid), (mid, hi)]), strict=True)),
             path=str(r.dir)))
@@ -150,6 +154,10 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
         (pl.col("dQ_rough").std() / pl.len().sqrt()).alias("dQ_rough_err"),
         pl.col("gamma2").mean().alias("gamma2"),
         (pl.col("gamma2").std() / pl.len().sqrt()).alias("gamma2_err"),
+        pl.col("Psi_L").mean().alias("Psi_L"),
+        (pl.col("Psi_L").std() / pl.len().sqrt()).alias("Psi_L_err"),
+        pl.col("Psi_prime").mean().alias("Psi_prime"),
+        (pl.col("Psi_prime").std() / pl.len().sqrt()).alias("Psi_prime_err"),
         pl.col("dV").std().alias("dV_seed_std"),
         (pl.col("dV_h1") - pl.col("dV_h2")).abs().max().alias("dV_halves_maxdiff"),
     ).with_columns(
