@@ -530,6 +530,40 @@ def test_dry_run_counts_a_shared_relaxation_once(tmp_path: Path) -> None:
     assert again["core_seconds"] == pytest.approx(ref["core_seconds"] - 3 * one)
 
 
+def test_a_killed_relaxation_continues_to_the_same_bytes(tmp_path: Path) -> None:
+    """A relaxation saved part-way (at a step that is no slice boundary) continues to the
+    bytes of an uninterrupted one: the shared state (make_relaxed's .partial) and a run's own
+    (checkpoint.bin with no sample done)."""
+    from rustdrops.run import _save_checkpoint, relaxed_state
+    from rustdrops.sweep import make_relaxed
+
+    cfg = Config(**{**TINY, "t_relax": 40, "t_sim": 30, "checkpoint_every": 10})
+    whole = relaxed_state(cfg)
+    part = rustdrops.Simulation(cfg)
+    part.relax(17.0)
+    partial = tmp_path / "r.bin.partial"
+    partial.write_bytes(part.state_bytes())
+    assert relaxed_state(cfg, partial=partial) == whole
+    assert relaxed_state(cfg, partial=tmp_path / "none.partial") == whole
+    target = tmp_path / "r.bin"
+    make_relaxed(cfg.to_dict(), str(target))  # the .partial above is picked up, then removed
+    assert target.read_bytes() == whole and not partial.exists()
+    # saving part-way changes nothing (here between every slice)
+    from rustdrops.run import _relax
+
+    saves: list[int] = []
+    sim = rustdrops.Simulation(cfg)
+    _relax(sim, cfg, save=lambda: saves.append(sim._e.relax_steps), save_every_s=0.0)
+    assert sim.state_bytes() == whole and len(saves) >= 3 and saves == sorted(saves)
+    # a run killed during its own relaxation
+    ref = run(cfg, tmp_path / "ref")
+    d = tmp_path / "killed"
+    run(cfg.replace(t_sim=0.0), d)  # the directory and config of a run...
+    cfg.save(d / "config.toml")
+    _save_checkpoint(d / "checkpoint.bin", part, 0, 0)  # ...that stopped at relax step 17
+    assert run(cfg, d, resume=True).equals(ref)
+
+
 def test_load_relaxed_refuses_another_config_or_flow_time() -> None:
     from rustdrops.errors import CheckpointError
     from rustdrops.run import relaxed_state

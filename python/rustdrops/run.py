@@ -102,26 +102,47 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def _relax(sim: Simulation, cfg: Config, bar: Progress | None = None) -> None:
-    """A run's relaxation: t_relax at Pe = 0, in slices of whole steps (the bar moves)."""
+def _relax(sim: Simulation, cfg: Config, bar: Progress | None = None,
+           save: Callable[[], None] | None = None, save_every_s: float = 60.0) -> None:
+    """A run's relaxation: t_relax at Pe = 0, in slices of whole steps (the bar moves), from
+    the steps the simulation has relaxed already (a state saved part-way continues); ``save``
+    is called every ``save_every_s`` wall seconds between slices (the bytes reached do not
+    depend on the slicing or on when it saves)."""
     dt = float(sim.config.dt_)
     total = round(cfg.t_relax / dt)
     n_sl = max(1, min(100, total, int(cfg.t_relax // max(cfg.sample_every, 1))))
+    have = int(sim._e.relax_steps)
     done_steps = 0
+    last_save = time.monotonic()
     for k in range(n_sl):
         n = total // n_sl + (1 if k < total % n_sl else 0)
-        sim.relax(n * dt)
-        done_steps += n
+        end = done_steps + n
+        if end > have:
+            sim.relax((end - max(done_steps, have)) * dt)
+            if save is not None and end < total and time.monotonic() - last_save > save_every_s:
+                save()
+                last_save = time.monotonic()
+        done_steps = end
         if bar is not None:
             bar.update(done_steps * dt)
 
 
-def relaxed_state(config: Config) -> bytes:
+def relaxed_state(config: Config, partial: Path | None = None) -> bytes:
     """The state after ``config``'s relaxation, as :func:`run` would reach it (for
-    ``run(..., relaxed=)``): the same bytes for every config that differs only in Pe."""
+    ``run(..., relaxed=)``): the same bytes for every config that differs only in Pe. With
+    ``partial``, the state is saved there every minute and a relaxation found there continues
+    (to the same bytes); the caller removes it once the result is kept."""
     sim = Simulation(config)
+    save = None
+    if partial is not None:
+        if partial.is_file():
+            sim.load_state(partial.read_bytes())
+
+        def save() -> None:
+            _atomic_write_bytes(partial, sim.state_bytes())
+
     if config.t_relax > 0:
-        _relax(sim, config)
+        _relax(sim, config, save=save)
     return sim.state_bytes()
 
 
@@ -199,8 +220,14 @@ def run(
                               f"{cfg.t_relax:g} is {round(cfg.t_relax / float(sim.config.dt_))}",
                               "t_relax")
         bar.update(cfg.t_relax)
-    if done == 0 and sim.t == 0 and sim._e.relax_steps == 0 and cfg.t_relax > 0:
-        _relax(sim, cfg, bar)
+    if (done == 0 and sim.t == 0 and cfg.t_relax > 0
+            and sim._e.relax_steps < round(cfg.t_relax / float(sim.config.dt_))):
+        # a long relaxation is checkpointed too (samples_done = 0) and resumes part-way
+        save = None
+        if outdir is not None and ckpt_stride:
+            def save() -> None:
+                _save_checkpoint(outdir / "checkpoint.bin", sim, 0, 0)
+        _relax(sim, cfg, bar, save=save)
     if cfg.target_error is not None and choice is None:
         choice = select_dt(sim, run_cfg, cfg.target_error)
         chosen = Simulation(run_cfg.replace(dt=choice.dt))

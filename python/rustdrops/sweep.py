@@ -316,15 +316,19 @@ def shared_relaxations(spec: SweepSpec, points: list[Point], out: Path
 
 def make_relaxed(cfg_dict: dict[str, Any], path: str) -> str:
     """Relax ``cfg_dict`` (a :func:`relax_config`) once and keep its state in ``path`` (a
-    re-run finds it there); returns the path. Runs on a Dask worker."""
+    re-run finds it there; a killed relaxation continues from ``path.partial``, saved every
+    minute); returns the path. Runs on a Dask worker."""
     from .run import relaxed_state
 
     p = Path(path)
     if not p.is_file():
         p.parent.mkdir(parents=True, exist_ok=True)
+        partial = p.with_name(p.name + ".partial")
+        state = relaxed_state(Config.from_dict(cfg_dict), partial=partial)
         tmp = p.with_name(p.name + f".tmp{os.getpid()}")
-        tmp.write_bytes(relaxed_state(Config.from_dict(cfg_dict)))
+        tmp.write_bytes(state)
         os.replace(tmp, p)
+        partial.unlink(missing_ok=True)
     return str(p)
 
 
