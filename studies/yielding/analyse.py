@@ -18,6 +18,12 @@ Per point (window W = [t_sim/2, t_sim], the default steady state of `analyze`; h
   = dQ_rel). Under flow = "imposed" the fluid is the imposed flow: no Q columns.
 * ``sigma_w = G L / 2``: the wall stress of the drive (the empty channel's), the flow curve's
   stress axis; ``gamma_w = 6 dQ / L^2``: the Newtonian-equivalent wall shear rate of the flux.
+* ``dx_drive = dV V t_sim``: how far (lattice sites) the drive moved the mobile droplets on
+  average over the whole run, and ``strain = 3 dx_drive / L``: the shear strain it puts across
+  the channel (a parabolic profile moves its centre 1.5x the mean, over the half width L/2).
+  A solid below its yield stress also moves at first, until it has loaded elastically to a
+  strain of order its yield strain (a few per cent for emulsions): a steady mobility means
+  flow only where the strain is well beyond that.
 * ``gamma2`` (the speeds' excess kurtosis over W, mobile droplets) and over the halves, from
   trajectory.parquet; ``Psi_L``, ``Psi_prime``: the lane order parameters of `analyze`
   (observables.parquet; the same window W, mobile droplets).
@@ -64,8 +70,9 @@ class Run:
         self.cfg = rustdrops.Config.load(d / "config.toml")
         ts = pl.read_parquet(d / "timeseries.parquet", columns=["t", "V_par"])
         self.t, self.vpar = ts["t"].to_numpy(), ts["V_par"].to_numpy()
-        ob = pl.read_parquet(d / "observables.parquet", columns=["Psi_L", "Psi_prime"])
+        ob = pl.read_parquet(d / "observables.parquet", columns=["Psi_L", "Psi_prime", "V_unit"])
         self.lanes = (float(ob["Psi_L"][0]), float(ob["Psi_prime"][0]))
+        self.v_unit = float(ob["V_unit"][0])
         self.flux: tuple[np.ndarray, np.ndarray] | None = None
         prof = d / "profiles.parquet"
         if self.cfg.flow != "imposed" and prof.is_file():
@@ -138,6 +145,8 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
             dQ_rough_h1=(q[1] - qc[1]) / q0r, dQ_rough_h2=(q[2] - qc[2]) / q0r,
             sigma_w=G * cfg.L / 2, gamma_w=6 * dq / cfg.L**2,
             Psi_L=r.lanes[0], Psi_prime=r.lanes[1],
+            dx_drive=(v[0] - vc[0]) * r.v_unit * T,
+            strain=3 * (v[0] - vc[0]) * r.v_unit * T / cfg.L,
             **dict(zip(("gamma2", "gamma2_h1", "gamma2_h2"),
                        r.gamma2([(lo, hi), (lo, mid), (mid, hi)]), strict=True)),
             path=str(r.dir)))
@@ -160,6 +169,7 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
         (pl.col("Psi_prime").std() / pl.len().sqrt()).alias("Psi_prime_err"),
         pl.col("dV").std().alias("dV_seed_std"),
         (pl.col("dV_h1") - pl.col("dV_h2")).abs().max().alias("dV_halves_maxdiff"),
+        pl.col("strain").mean().alias("strain"),
     ).with_columns(
         pl.when(pl.col("seeds") > 1)
         .then(pl.col("dV_halves_maxdiff") <= 2 * pl.col("dV_seed_std"))
@@ -187,7 +197,8 @@ def main() -> None:
         print("## per point (window: the second half of t_sim; d = point - Pe = 0 control)")
         print(table.select("family", "d", "Pe_d", "seed", "t_sim", "V_par", "V_ctrl", "dV",
                            "dV_h1", "dV_h2", "mobility", "dQ_rough", "dQ_rough_h1",
-                           "dQ_rough_h2", "sigma_w", "gamma2", "gamma2_h1", "gamma2_h2"))
+                           "dQ_rough_h2", "sigma_w", "strain", "gamma2", "gamma2_h1",
+                           "gamma2_h2"))
         print("\n## over seeds (mean, standard error)")
         print(summary.drop("walls", "flow", "eta", "L"))
 

@@ -15,7 +15,10 @@ from analyse.py's points table and the runs it names:
 * item 4, stick-slip (docs/figures/yielding_stick_slip.png): at the smallest drive of each
   family, V_par(t) of the point and of its control (running means over 2000 time units) and
   their difference, one mobile droplet's x(t) (the one nearest the centreline at the start of
-  the window, unwrapped) and the overlap potential U_O(x) of the point (overlap_potential.parquet).
+  the window, unwrapped) and the overlap potential U_O(x) of the point (overlap_potential.parquet);
+  the table: the fraction of the window's 2000-unit running means of the drive-driven V_par
+  below 10 % of its mean (``slow_fraction``: long arrests would raise it), the droplet's
+  displacement, and U_O's contrast (max - min) / mean.
 * item 5, lanes (docs/figures/yielding_lanes.png): Psi_L and Psi' against Pe d per family
   (seed mean and standard error), beside the dry model's (studies/phase_diagram/results.parquet,
   smooth walls, Phi = 0.67, d = 0.5).
@@ -159,9 +162,12 @@ def plot_stick_slip(pts: pl.DataFrame, path: Path) -> list[dict]:
         # how intermittent: the fraction of the window's 2000-unit means below 10 % of the mean
         m = t >= T / 2
         dv = _running(t, va - vc, 2000)[m]
+        u = uo["U_O"].to_numpy()
         out.append(dict(family=r["family"], seed=r["seed"], Pe_d=r["Pe_d"],
                         droplet=int(k), slow_fraction=float(np.mean(dv < 0.1 * dv.mean()))
                         if dv.mean() > 0 else math.nan,
+                        droplet_dx=float(x[-1] - x[0]),
+                        U_O_contrast=float((u.max() - u.min()) / u.mean()),
                         gamma2=r["gamma2"], gamma2_h1=r["gamma2_h1"], gamma2_h2=r["gamma2_h2"]))
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -30,6 +30,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   once per placement (`share_relaxation`), its Pe = 0 control a point of the same sweep,
   Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5); stage2_smooth_stokes_phi0.9_s0.toml: its
   smooth-walled twin at Phi = 0.9 (random placement, seed 0), Pe d = 0.05, 0.2;
+* stage3_rough_stokes_phi<Phi>_s<seed>.toml: stage 2's Pe d = 0.05, 0.2 and control run to
+  t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -64,6 +66,7 @@ T_RELAX = 50000
 T_CONTROL = 800000
 T_RELAX2 = 500000  # stage 2's shared relaxation
 T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
+T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
 
 
 def t_sim(ped: float) -> int:
@@ -207,6 +210,22 @@ def main() -> None:
                              "sweep": {"layout": layout, "share_relaxation": True}},
                   f"stage 2: rough_stokes_phi{phi}_s{s} at d = 0.5 relaxed {T_RELAX2:.0e} "
                   "(shared), with its Pe = 0 control")
+            names.append(n)
+    # stage 3: the small drives of stage 2 run 10x longer (docs/yielding.md, section 8: over
+    # 4e5 the drive strains the packing by 1-9 % only, where a solid below its yield stress
+    # still loads elastically), from stage 2's relaxed states (stage3.sh copies them into
+    # OUT/_relaxed/ first, where the sweep finds them instead of relaxing again)
+    for phi in (0.8, 0.9):
+        for s in SEEDS:
+            b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
+                     **scenes.rough_scene(phi, s))
+            b["t_relax"] = T_RELAX2
+            pts = [{"t_sim": T_STAGE3, "Pe": [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]}]
+            n, o = f"stage3_rough_stokes_phi{phi}_s{s}", f"stage3_rough_stokes_phi{phi}/s{s}"
+            write(od, n, o, {"base": b, "points": pts,
+                             "sweep": {"layout": layout, "share_relaxation": True}},
+                  f"stage 3: rough_stokes_phi{phi}_s{s}, d = 0.5, Pe d = 0.05, 0.2 and the "
+                  f"control for {T_STAGE3:.0e} from stage 2's relaxation")
             names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
     # the small drives and their control

@@ -6,23 +6,15 @@
 #   bash studies/yielding/stage1.sh          # logs: studies/yielding/logs/stage1_<lane>.log
 set -uo pipefail
 cd "$(dirname "$0")/../.."
-RD=${RUSTDROPS:-rustdrops}
-lane() {
-    local name=$1; shift
-    for f in "$@"; do
-        out=$(sed -n 's/^#   rustdrops sweep .* --out \([^ ]*\) .*/\1/p' "studies/yielding/$f.toml")
-        echo "## $(date -u +%FT%TZ) $f -> $out"
-        "$RD" sweep "studies/yielding/$f.toml" --out "$out" --workers 1 || echo "## $f: exit $?"
-    done >> "studies/yielding/logs/stage1_$name.log" 2>&1
-}
+. studies/yielding/lanes.sh
 # the main question first: each packing's Pe = 0 control, then its points (the sweep runs the
 # longest, smallest-drive points first), one seed of each packing per lane; then the other
 # seeds, then the smooth walls beside them
-lane a stage1_control_rough_stokes_phi0.9_s0 stage1_rough_stokes_phi0.9_s0 \
+lane stage1_a stage1_control_rough_stokes_phi0.9_s0 stage1_rough_stokes_phi0.9_s0 \
     stage1_control_rough_stokes_phi0.9_s1 stage1_rough_stokes_phi0.9_s1 \
     stage1_control_rough_stokes_phi0.9_s2 stage1_rough_stokes_phi0.9_s2 \
     stage1_control_smooth_stokes stage1_smooth_stokes_phi0.9 &
-lane b stage1_control_rough_stokes_phi0.8_s0 stage1_rough_stokes_phi0.8_s0 \
+lane stage1_b stage1_control_rough_stokes_phi0.8_s0 stage1_rough_stokes_phi0.8_s0 \
     stage1_control_rough_stokes_phi0.8_s1 stage1_rough_stokes_phi0.8_s1 \
     stage1_control_rough_stokes_phi0.8_s2 stage1_rough_stokes_phi0.8_s2 \
     stage1_smooth_stokes_phi0.8 &
