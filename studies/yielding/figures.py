@@ -10,8 +10,12 @@ from analyse.py's points table and the runs it names:
   each row, the frozen ones at 0, so the rows of the asperities read low) in units
   of the empty channel's centreline speed Pe V, and the plug width w: the central band where the
   fluid's |du/dy| (smoothed over 9 rows) is below 10 % of its largest value. A Newtonian
-  (parabolic) profile has w = 0.1 L; a material with a yield stress sigma_y moves as a solid
-  where G |y - L/2| < sigma_y, i.e. w = 2 sigma_y / G.
+  (parabolic) profile has w = 0.1 L (0.086 L by this estimate on the rows; ``newtonian_rel``)
+  and a Bingham profile with a plug of 0.3 L gives 0.35 L; a material with a yield stress
+  sigma_y moves as a solid
+  where G |y - L/2| < sigma_y, i.e. w = 2 sigma_y / G (``sigma_at_plug_edge_rel``: the stress
+  at the band's edge over the wall stress, = w / L). Profiles and widths are of the seeds' mean
+  (``plug_width_rel_seeds``: each seed's own).
 * item 4, stick-slip (docs/figures/yielding_stick_slip.png): at the smallest drive of each
   family, V_par(t) of the point and of its control (running means over 2000 time units) and
   their difference, one mobile droplet's x(t) (the one nearest the centreline at the start of
@@ -82,14 +86,29 @@ def profiles(pts: pl.DataFrame, pe_pick: dict[str, list[float]]) -> pl.DataFrame
         _, cf, cd = _window_profiles(Path(r["control"]), T / 2, T)
         v0 = float(pl.read_parquet(Path(r["path"]) / "observables.parquet",
                                    columns=["V_unit"])["V_unit"][0]) * r["Pe"]
-        duf, dud = (uf - cf) / v0, (ud - cd) / v0
-        w = plug_width(y, duf)
         rows.append(dict(family=r["family"], seed=r["seed"], d=r["d"], Pe=r["Pe"],
-                         Pe_d=r["Pe_d"], L=cfg.L, plug_width=w, plug_width_rel=w / cfg.L,
-                         newtonian_rel=0.1, sigma_at_plug_edge=r["sigma_w"] * w / cfg.L,
-                         sigma_w=r["sigma_w"], u_fluid_centre=float(duf[len(y) // 2]),
-                         y=y.tolist(), u_fluid=duf.tolist(), u_droplets=dud.tolist()))
-    return pl.DataFrame(rows)
+                         Pe_d=r["Pe_d"], L=cfg.L, sigma_w=r["sigma_w"], y=y,
+                         u_fluid=(uf - cf) / v0, u_droplets=(ud - cd) / v0))
+    # the seeds' mean profile per (family, Pe), and its plug width
+    groups: dict[tuple[str, float], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["family"], row["Pe"]), []).append(row)
+    out = []
+    for (fam, pe), rs in sorted(groups.items()):
+        y = rs[0]["y"]
+        duf = np.mean([r["u_fluid"] for r in rs], axis=0)
+        dud = np.nanmean([r["u_droplets"] for r in rs], axis=0)
+        widths = [plug_width(y, r["u_fluid"]) for r in rs]
+        w = plug_width(y, duf)
+        L = rs[0]["L"]
+        out.append(dict(family=fam, seeds=len(rs), d=rs[0]["d"], Pe=pe, Pe_d=rs[0]["Pe_d"],
+                        L=L, plug_width=w, plug_width_rel=w / L,
+                        plug_width_rel_seeds=", ".join(f"{x / L:.2f}" for x in widths),
+                        newtonian_rel=plug_width(y, y * (L - y)) / L,
+                        sigma_at_plug_edge_rel=w / L,
+                        u_fluid_centre=float(duf[len(y) // 2]), y=y.tolist(),
+                        u_fluid=duf.tolist(), u_droplets=dud.tolist()))
+    return pl.DataFrame(out)
 
 
 def plot_profiles(prof: pl.DataFrame, path: Path) -> None:
@@ -103,7 +122,8 @@ def plot_profiles(prof: pl.DataFrame, path: Path) -> None:
             col = f"C{k}"
             y = np.array(r["y"])
             ax.plot(y, r["u_fluid"], color=col,
-                    label=f"Pe d = {r['Pe_d']:g} (s{r['seed']}), w/L = {r['plug_width_rel']:.2f}")
+                    label=f"Pe d = {r['Pe_d']:g} ({r['seeds']} seed(s)), "
+                    f"w/L = {r['plug_width_rel']:.2f}")
             ax.plot(y, r["u_droplets"], "--", color=col)
         yy = np.linspace(0, sub["L"][0], 100)
         ax.plot(yy, 4 * yy * (sub["L"][0] - yy) / sub["L"][0] ** 2, ":", color="gray",
@@ -235,7 +255,8 @@ def main() -> None:
         if not prof.is_empty():
             prof.write_parquet(res / "profiles.parquet")
             plot_profiles(prof, FIG / "yielding_profiles.png")
-            print("## plug width (item 3): |du/dy| < 10 % of its largest value; Newtonian 0.1 L")
+            print("## plug width (item 3): |du/dy| < 10 % of its largest value; Newtonian: "
+                  "newtonian_rel")
             print(prof.drop("y", "u_fluid", "u_droplets"))
         ss = plot_stick_slip(pts, FIG / "yielding_stick_slip.png")
         print("\n## stick-slip (item 4), the smallest drive of each family")
