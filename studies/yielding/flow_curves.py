@@ -1,7 +1,8 @@
 """Flow curves of the yielding study (issue 13, item 1) from analyse.py's tables: the wall
-stress of the drive sigma_w = G L / 2 against the drive-driven flux dQ / Q0_rough (fluid, point
-minus its Pe = 0 control) and against the droplets' drive-driven mobility dV / Pe, per family
-and d, with the seed errors.
+stress of the drive sigma_w = G L / 2 against the drive-driven wall shear rate gamma_w (from the
+fluid flux, point minus its Pe = 0 control; a yield stress flattens the curve at small gamma_w)
+and the droplets' drive-driven mobility dV / Pe against Pe d, per family and d, with the seed
+errors.
 
     python studies/yielding/analyse.py && python studies/yielding/flow_curves.py \
         > studies/yielding/results/flow_curves.md
@@ -99,10 +100,13 @@ def main() -> None:
             pl.col("dQ_rough").mean().alias("q"),
             (pl.col("dQ_rough").std() / pl.len().sqrt()).alias("q_err"),
             pl.col("mobility").mean().alias("m"),
-            (pl.col("mobility").std() / pl.len().sqrt()).alias("m_err")).sort("Pe")
+            (pl.col("mobility").std() / pl.len().sqrt()).alias("m_err"),
+            pl.col("gamma_w").mean().alias("gw"),
+            (pl.col("gamma_w").std() / pl.len().sqrt()).alias("gw_err"),
+            pl.col("eta").first()).sort("Pe")
         lab = f"{family}, d = {d:g} ({int(s['n'].max())} seed(s))"
-        a1.errorbar(s["q"].to_numpy(), s["sigma_w"].to_numpy(),
-                    xerr=s["q_err"].fill_null(0.0).to_numpy(), marker="o", label=lab)
+        a1.errorbar(s["gw"].to_numpy(), s["sigma_w"].to_numpy(),
+                    xerr=s["gw_err"].fill_null(0.0).to_numpy(), marker="o", label=lab)
         a2.errorbar(s["Pe_d"].to_numpy(), s["m"].to_numpy(),
                     yerr=s["m_err"].fill_null(0.0).to_numpy(), marker="o", label=lab)
         row: dict[str, object] = dict(family=family, d=d, drives=s.height,
@@ -112,9 +116,12 @@ def main() -> None:
         row["sigma_flowing"] = float(flowing["sigma_w"].min()) if flowing.height else math.nan
         row.update(fit_family(g))
         fits.append(row)
-    a1.set(xlabel="drive-driven flux dQ / Q0 (rough empty channel)",
-           ylabel="wall stress of the drive  G L / 2", yscale="log")
-    a1.axvline(0.0, color="k", lw=0.5)
+    gl = np.logspace(np.log10(max(pts["gamma_w"].filter(pts["gamma_w"] > 0).min(), 1e-30)),
+                     np.log10(pts["gamma_w"].max()), 20)
+    eta = float(pts["eta"][0])
+    a1.plot(gl, eta * gl, "k:", lw=0.8, label="the solvent alone, sigma = eta gamma")
+    a1.set(xlabel="drive-driven wall shear rate  gamma_w = 6 dQ / L^2",
+           ylabel="wall stress of the drive  G L / 2", xscale="log", yscale="log")
     a2.set(xlabel="Pe d", ylabel="drive-driven mobility (V_par - V_ctrl) / Pe", xscale="log")
     a2.axhline(0.0, color="k", lw=0.5)
     a2.axvline(0.39, color="gray", ls=":", lw=0.8)
