@@ -198,35 +198,30 @@ def main() -> None:
     # is relaxed T_RELAX2 once (share_relaxation) and its Pe = 0 control runs inside the same
     # sweep (the same relaxed state; analyse.py and the phase diagram leave Pe = 0 out). Pe d
     # <= 3.2 keeps every point at the control's box side (L_sub = 32), hence one relaxation.
-    for phi in (0.8, 0.9):
-        for s in SEEDS:
-            b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
-                     **scenes.rough_scene(phi, s))
-            b["t_relax"] = T_RELAX2
-            pts = [{"t_sim": T_STAGE2_LONG, "Pe": [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]},
-                   {"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(0.8, 0.5), pe_of(3.2, 0.5)]}]
-            n, o = f"stage2_rough_stokes_phi{phi}_s{s}", f"stage2_rough_stokes_phi{phi}/s{s}"
-            write(od, n, o, {"base": b, "points": pts,
-                             "sweep": {"layout": layout, "share_relaxation": True}},
-                  f"stage 2: rough_stokes_phi{phi}_s{s} at d = 0.5 relaxed {T_RELAX2:.0e} "
-                  "(shared), with its Pe = 0 control")
-            names.append(n)
-    # stage 3: the small drives of stage 2 run 10x longer (docs/yielding.md, section 8: over
-    # 4e5 the drive strains the packing by 1-9 % only, where a solid below its yield stress
-    # still loads elastically), from stage 2's relaxed states (stage3.sh copies them into
-    # OUT/_relaxed/ first, where the sweep finds them instead of relaxing again)
-    for phi in (0.8, 0.9):
-        for s in SEEDS:
-            b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
-                     **scenes.rough_scene(phi, s))
-            b["t_relax"] = T_RELAX2
-            pts = [{"t_sim": T_STAGE3, "Pe": [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]}]
-            n, o = f"stage3_rough_stokes_phi{phi}_s{s}", f"stage3_rough_stokes_phi{phi}/s{s}"
-            write(od, n, o, {"base": b, "points": pts,
-                             "sweep": {"layout": layout, "share_relaxation": True}},
-                  f"stage 3: rough_stokes_phi{phi}_s{s}, d = 0.5, Pe d = 0.05, 0.2 and the "
-                  f"control for {T_STAGE3:.0e} from stage 2's relaxation")
-            names.append(n)
+    # Stage 3: the small drives of stage 2 run 10x longer (section 8: over 4e5 the drive
+    # strains the packing by 1-9 % only, where a solid below its yield stress still loads
+    # elastically), from stage 2's relaxed states (stage3.sh copies them into OUT/_relaxed/,
+    # where the sweep finds them instead of relaxing again).
+    small = [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]
+    stages = {2: [{"t_sim": T_STAGE2_LONG, "Pe": small},
+                  {"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(0.8, 0.5), pe_of(3.2, 0.5)]}],
+              3: [{"t_sim": T_STAGE3, "Pe": small}]}
+    for stage, pts in stages.items():
+        for phi in (0.8, 0.9):
+            for s in SEEDS:
+                b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
+                         **scenes.rough_scene(phi, s))
+                b["t_relax"] = T_RELAX2
+                n = f"stage{stage}_rough_stokes_phi{phi}_s{s}"
+                o = f"stage{stage}_rough_stokes_phi{phi}/s{s}"
+                what = (f" at d = 0.5 relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 "
+                        "control" if stage == 2 else
+                        f", d = 0.5, Pe d = 0.05, 0.2 and the control for {T_STAGE3:.0e} from "
+                        "stage 2's relaxation")
+                write(od, n, o, {"base": b, "points": pts,
+                                 "sweep": {"layout": layout, "share_relaxation": True}},
+                      f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
+                names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
     # the small drives and their control
     b = base(num, "stokes", seed=0, packing_fraction=0.9, d=0.5)

@@ -8,16 +8,8 @@
 #   # logs: studies/yielding/logs/stage2_<lane>.log
 set -uo pipefail
 cd "$(dirname "$0")/../.."
-RD=${RUSTDROPS:-rustdrops}
-lane() {
-    local name=$1; shift
-    for f in "$@"; do
-        out=$(sed -n 's/^#   rustdrops sweep .* --out \([^ ]*\) .*/\1/p' "studies/yielding/$f.toml")
-        echo "## $(date -u +%FT%TZ) $f -> $out"
-        "$RD" sweep "studies/yielding/$f.toml" --out "$out" --workers 1 || echo "## $f: exit $?"
-    done >> "studies/yielding/logs/stage2_$name.log" 2>&1
-}
+. studies/yielding/lanes.sh
 # Phi = 0.9 first (stage 1 left it unconverged), then Phi = 0.8 (stage 1's seed 0 converged)
-lane a stage2_rough_stokes_phi0.9_s0 stage2_rough_stokes_phi0.9_s2 stage2_rough_stokes_phi0.8_s2 &
-lane b stage2_rough_stokes_phi0.9_s1 stage2_rough_stokes_phi0.8_s1 stage2_rough_stokes_phi0.8_s0 &
+lane stage2_a stage2_rough_stokes_phi0.9_s0 stage2_rough_stokes_phi0.9_s2 stage2_rough_stokes_phi0.8_s2 &
+lane stage2_b stage2_rough_stokes_phi0.9_s1 stage2_rough_stokes_phi0.8_s1 stage2_rough_stokes_phi0.8_s0 &
 wait
