@@ -56,8 +56,8 @@ def finished_points(root: Path) -> list[Path]:
 def _key(cfg: rustdrops.Config) -> tuple[Any, ...]:
     """What a point shares with its Pe = 0 control."""
     return (cfg.L, cfg.Lx_, round(cfg.d, 9), round(cfg.packing_fraction, 9), cfg.seed, cfg.flow,
-            round(cfg.eta, 6), tuple(map(tuple, cfg.centers)), tuple(cfg.frozen), cfg.numerics,
-            cfg.t_relax)
+            round(cfg.eta, 6), tuple(map(tuple, cfg.centers or ())), tuple(cfg.frozen or ()),
+            cfg.numerics, cfg.t_relax)
 
 
 def _window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -93,7 +93,7 @@ class Run:
     def gamma2(self, windows: list[tuple[float, float]]) -> list[float]:
         """The mobile droplets' speed kurtosis over each window (the trajectory read once)."""
         tr = pl.read_parquet(self.dir / "trajectory.parquet", columns=["t", "droplet", "vx", "vy"])
-        tr = tr.filter(~pl.col("droplet").is_in(list(self.cfg.frozen)))
+        tr = tr.filter(~pl.col("droplet").is_in(list(self.cfg.frozen or ())))
         t = tr["t"].to_numpy()
         speed = np.hypot(tr["vx"].to_numpy(), tr["vy"].to_numpy())
         out = []
@@ -131,7 +131,7 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
         q = [r.q_mean(lo, hi), r.q_mean(lo, mid), r.q_mean(mid, hi)]
         qc = [c.q_mean(lo, hi), c.q_mean(lo, mid), c.q_mean(mid, hi)] if covered else [math.nan] * 3
         q0 = float(empty_channel_profile(cfg).sum())
-        rough = len(cfg.frozen) > 0
+        rough = len(cfg.frozen or ()) > 0
         q0r = q0 * (Q_ROUGH.get(cfg.L, math.nan) if rough else 1.0)
         G = float(cfg.derived["G"]) if cfg.flow != "imposed" else math.nan
         dq = q[0] - qc[0]

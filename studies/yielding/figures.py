@@ -167,7 +167,7 @@ def plot_stick_slip(pts: pl.DataFrame, path: Path) -> list[dict]:
                   xlabel="t", ylabel="V_par / Pe (2000-unit running mean)")
         ax[0].legend(fontsize=7)
         tr = pl.read_parquet(run / "trajectory.parquet", columns=["t", "droplet", "x", "y"])
-        tr = tr.filter(~pl.col("droplet").is_in(list(cfg.frozen)))
+        tr = tr.filter(~pl.col("droplet").is_in(list(cfg.frozen or ())))
         first = tr.filter(pl.col("t") == tr.filter(pl.col("t") >= T / 2)["t"].min())
         k = first.with_columns((pl.col("y") - cfg.L / 2).abs().alias("dy")).sort("dy")[
             "droplet"][0]

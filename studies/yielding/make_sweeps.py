@@ -28,8 +28,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   recommended order);
 * stage2_rough_stokes_phi<Phi>_s<seed>.toml: stage 2, d = 0.5, Phi = 0.8, 0.9, relaxed 5e5
   once per placement (`share_relaxation`), its Pe = 0 control a point of the same sweep,
-  Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5); stage2_smooth_stokes_phi0.9_s0.toml: its
-  smooth-walled twin at Phi = 0.9 (random placement, seed 0), Pe d = 0.05, 0.2;
+  Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5); stage2_smooth_stokes_phi0.9_s<seed>.toml: the
+  smooth-walled twins at Phi = 0.9 (the engine's random placement), the same points;
 * stage3_rough_stokes_phi<Phi>_s<seed>.toml: stage 2's Pe d = 0.05, 0.2 and control run to
   t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
@@ -223,17 +223,17 @@ def main() -> None:
                       f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
                 names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
-    # the small drives and their control
-    b = base(num, "stokes", seed=0, packing_fraction=0.9, d=0.5)
-    b["t_relax"] = T_RELAX2
-    n = o = "stage2_smooth_stokes_phi0.9_s0"
-    write(od, n, o.replace("_s0", "/s0"),
-          {"base": b, "points": [{"t_sim": T_STAGE2_LONG,
-                                  "Pe": [0.0, pe_of(0.05, 0.5), pe_of(0.2, 0.5)]}],
-           "sweep": {"layout": layout, "share_relaxation": True}},
-          f"stage 2: smooth walls, stokes, Phi = 0.9, seed 0, d = 0.5 relaxed {T_RELAX2:.0e} "
-          "(shared), with its Pe = 0 control")
-    names.append(n)
+    # the same drives and control
+    for s in SEEDS:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5)
+        b["t_relax"] = T_RELAX2
+        n = f"stage2_smooth_stokes_phi0.9_s{s}"
+        write(od, n, f"stage2_smooth_stokes_phi0.9/s{s}",
+              {"base": b, "points": stages[2],
+               "sweep": {"layout": layout, "share_relaxation": True}},
+              f"stage 2: smooth walls, stokes, Phi = 0.9, seed {s}, d = 0.5 relaxed "
+              f"{T_RELAX2:.0e} (shared), with its Pe = 0 control")
+        names.append(n)
     # the fast numerics checked against the paper's on the main question's scene
     sc = scenes.rough_scene(0.8, 0)
     n, o = "check_paper_rough_stokes_phi0.8_s0", "check_paper_rough_stokes_phi0.8/s0"

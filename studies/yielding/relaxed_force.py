@@ -50,7 +50,10 @@ def rows(root: Path) -> list[dict]:
                             Phi=rc.packing_fraction, seed=rc.seed, t_relax=rc.t_relax,
                             Pe_min=pe_min, Pe_min_d=pe_min * rc.d, F_x=fx, F_y=fy,
                             drive_min=drive, F_x_over_drive=fx / drive,
-                            criterion_met=abs(fx) <= 0.01 * drive))
+                            criterion_met=abs(fx) <= 0.01 * drive,
+                            # mean_force = "auto": without frozen droplets the solve removes
+                            # it (a lattice residual, nothing takes it)
+                            push_kept=bool(rc.frozen) and rc.mean_force != "remove"))
     return out
 
 
