@@ -223,8 +223,10 @@ def main() -> None:
                       f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
                 names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
-    # the same drives and control
-    for s in SEEDS:
+    # the same drives and control. Seed 1's placement blows up at relaxation step 11 under the
+    # fast numerics (dt = 2; under "imposed" too: a Cahn-Hilliard instability of the sharp,
+    # deeply overlapping initial discs, docs/yielding.md section 8), so seed 3 stands in
+    for s in (0, 1, 2, 3):
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5)
         b["t_relax"] = T_RELAX2
         n = f"stage2_smooth_stokes_phi0.9_s{s}"
