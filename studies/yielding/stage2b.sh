@@ -7,6 +7,7 @@ set -uo pipefail
 cd "$(dirname "$0")/../.."
 . studies/yielding/lanes.sh
 while pgrep -f "bash studies/yielding/stage2.sh" > /dev/null; do sleep 30; done
-lane stage2b_a stage2_smooth_stokes_phi0.9_s1 stage2_smooth_stokes_phi0.9_s0 &
+# seed 1 blows up at relaxation step 11 (docs/yielding.md, section 8): seed 3 stands in
+lane stage2b_a stage2_smooth_stokes_phi0.9_s0 stage2_smooth_stokes_phi0.9_s3 &
 lane stage2b_b stage2_smooth_stokes_phi0.9_s2 &
 wait
