@@ -115,8 +115,12 @@ def plot_profiles(prof: pl.DataFrame, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fams = sorted(set(prof["family"]))
-    fig, axes = plt.subplots(1, len(fams), figsize=(5 * len(fams), 4), squeeze=False)
-    for ax, fam in zip(axes[0], fams, strict=True):
+    nc = min(3, len(fams))
+    nr = -(-len(fams) // nc)
+    fig, axes = plt.subplots(nr, nc, figsize=(5 * nc, 4 * nr), squeeze=False)
+    for ax in axes.flat[len(fams):]:
+        ax.set_visible(False)
+    for ax, fam in zip(axes.flat, fams, strict=False):
         sub = prof.filter(pl.col("family") == fam).sort("Pe")
         for k, r in enumerate(sub.iter_rows(named=True)):
             col = f"C{k}"
