@@ -465,6 +465,10 @@ class StepCost:
     s_per_point: float = 0.0
     s_per_output_sample: float = 0.0
 
+    def relax_seconds(self, cfg: Config) -> float:
+        """Estimated wall seconds of ``cfg``'s relaxation alone."""
+        return round(cfg.t_relax / _run_dt(cfg)) * self.s_per_relax_step
+
     def point_seconds(self, cfg: Config, t_done: float = 0.0, samples_done: int = 0,
                       relax: bool = True) -> float:
         """Estimated wall seconds of a run of ``cfg`` (from ``t_done`` time units with the
@@ -474,7 +478,6 @@ class StepCost:
         ``s_per_point`` plus ``s_per_output_sample`` for each of its samples, all of which the
         analysis reads). ``relax=False``: a point that starts from a shared relaxation."""
         dt = _run_dt(cfg)
-        n_relax = round(cfg.t_relax / dt) if samples_done == 0 and relax else 0
         flow = max(0, round((cfg.t_sim + 1 - t_done) / dt))
         n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
         left = max(0, n_total - samples_done)
@@ -484,7 +487,8 @@ class StepCost:
             return 0 if not s else -(-n_total // s) - -(-samples_done // s)
 
         heavy = multiples(a) + multiples(b) - (multiples(math.lcm(a, b)) if a and b else 0)
-        return (n_relax * self.s_per_relax_step + flow * self.s_per_step
+        return ((self.relax_seconds(cfg) if samples_done == 0 and relax else 0.0)
+                + flow * self.s_per_step
                 + left * self.s_per_sample + heavy * self.s_per_heavy_sample
                 + self.s_per_point + n_total * self.s_per_output_sample)
 
@@ -856,8 +860,7 @@ def dry_run(spec: SweepSpec, out: Path, workers: int | None = None,
             if rate is not None:
                 est = su / rate
             else:
-                cost0: StepCost = by_index[member[p.relpath]]["cost"]
-                est = round(p.config.t_relax / _run_dt(p.config)) * cost0.s_per_relax_step
+                est = by_index[member[p.relpath]]["cost"].relax_seconds(p.config)
             estimates[f"_relaxed/{name}"] = est
             if p.relpath in member:
                 member[f"_relaxed/{name}"] = member[p.relpath]

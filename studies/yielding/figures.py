@@ -31,6 +31,7 @@ from analyse.py's points table and the runs it names:
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 from pathlib import Path
 
@@ -42,6 +43,7 @@ ROOT = HERE.parent.parent
 FIG = ROOT / "docs" / "figures"
 
 
+@functools.lru_cache(maxsize=64)  # a control is read once per point it serves
 def _window_profiles(run: Path, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(y, fluid u_x(y), droplets' u_x(y)) averaged over lo <= t <= hi."""
     p = pl.read_parquet(run / "profiles.parquet").filter(pl.col("t").is_between(lo, hi))
