@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -562,6 +563,40 @@ def test_a_killed_relaxation_continues_to_the_same_bytes(tmp_path: Path) -> None
     cfg.save(d / "config.toml")
     _save_checkpoint(d / "checkpoint.bin", part, 0, 0)  # ...that stopped at relax step 17
     assert run(cfg, d, resume=True).equals(ref)
+
+
+def test_points_killed_before_their_first_sample_take_the_shared_relaxation(
+        tmp_path: Path) -> None:
+    """A point killed before its first sample (an empty parts/ and no checkpoint, or a
+    checkpoint saved during its own relaxation) joins its group's shared relaxation instead
+    of relaxing again; one that has sampled resumes from its checkpoint and stays out."""
+    from rustdrops.run import _save_checkpoint
+    from rustdrops.sweep import shared_relaxations, worker_config
+
+    base = {**TINY, "t_relax": 30, "t_sim": 60, "checkpoint_every": 10}
+    plain = {"base": base, "grid": {"Pe": [1.0, 2.0, 3.0]}}
+    spec = SweepSpec.from_dict({**plain, "sweep": {"share_relaxation": True}})
+    out = tmp_path / "s"
+    pts = {p.values["Pe"]: p for p in expand(spec)}
+    for pe, done in ((1.0, None), (2.0, 0), (3.0, 2)):
+        cfg = worker_config(spec, pts[pe])
+        d = out / pts[pe].relpath
+        (d / "parts").mkdir(parents=True)
+        cfg.save(d / "config.toml")
+        if done is not None:
+            sim = rustdrops.Simulation(cfg)
+            sim.relax(12.0)
+            _save_checkpoint(d / "checkpoint.bin", sim, done, 0)
+    groups = shared_relaxations(spec, list(pts.values()), out)
+    assert [sorted(p.values["Pe"] for p in g) for g in groups.values()] == [[1.0, 2.0]]
+    shutil.rmtree(out / pts[3.0].relpath)  # a fake sampled checkpoint cannot be resumed
+    logs: list[str] = []
+    run_sweep(spec, out, workers=1, log=logs.append)
+    run_sweep(SweepSpec.from_dict(plain), tmp_path / "o", workers=1, log=lambda s: None)
+    assert any("3 points share 1 relaxation" in s for s in logs)
+    for p in pts.values():
+        a = pq.read_table(out / p.relpath / "trajectory.parquet")
+        assert a.equals(pq.read_table(tmp_path / "o" / p.relpath / "trajectory.parquet"))
 
 
 def test_load_relaxed_refuses_another_config_or_flow_time() -> None:

@@ -27,6 +27,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -295,6 +296,18 @@ def _save_checkpoint(path: Path, sim: Simulation, done: int, part: int) -> None:
     head = json.dumps({"samples_done": done, "part": part, "t": sim.t,
                        "version": __version__}).encode()
     _atomic_write_bytes(path, len(head).to_bytes(8, "little") + head + sim.state_bytes())
+
+
+def checkpoint_header(path: Path) -> dict[str, Any] | None:
+    """A checkpoint's header (``samples_done``: 0 while it relaxes; ``t``: flow time done),
+    read without its state; None when there is none or it cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            n = int.from_bytes(f.read(8), "little")
+            head = json.loads(f.read(n))
+        return {"samples_done": int(head["samples_done"]), "t": float(head["t"])}
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError):
+        return None
 
 
 def _load_checkpoint(path: Path, sim: Simulation, cfg: Config) -> tuple[int, int]:

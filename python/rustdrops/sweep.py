@@ -299,19 +299,35 @@ def relax_key(cfg: Config) -> str:
 
 def shared_relaxations(spec: SweepSpec, points: list[Point], out: Path
                        ) -> dict[str, list[Point]]:
-    """Under ``[sweep] share_relaxation``: the groups of fresh points (new or failed, with a
-    relaxation and no dt pilot) that share one relaxation, by its file name in
-    ``out/_relaxed/`` (a hash of :func:`relax_key`); groups of one relax on their own."""
+    """Under ``[sweep] share_relaxation``: the groups of points that have not sampled yet
+    (new, failed, or killed before their first sample: :func:`_unsampled`; with a relaxation
+    and no dt pilot) that share one relaxation, by its file name in ``out/_relaxed/`` (a hash
+    of :func:`relax_key`); groups of one relax on their own."""
     if not spec.sweep.get("share_relaxation", False):
         return {}
     groups: dict[str, list[Point]] = {}
     for p in points:
         cfg = worker_config(spec, p)
-        if (cfg.t_relax > 0 and cfg.target_error is None
-                and point_state(out / p.relpath) in ("new", "failed")):
+        if cfg.t_relax > 0 and cfg.target_error is None and _unsampled(out / p.relpath):
             name = hashlib.sha256(relax_key(cfg).encode()).hexdigest()[:16]
             groups.setdefault(name, []).append(p)
     return {k: v for k, v in groups.items() if len(v) >= 2}
+
+
+def _unsampled(run_dir: Path) -> bool:
+    """A point with no sample yet: new, failed, or killed before its first sample (a
+    ``parts/`` with no checkpoint, or a checkpoint saved during its own relaxation); a shared
+    relaxed state replaces whatever such a point holds (:func:`rustdrops.run.run`)."""
+    from .run import checkpoint_header
+
+    state = point_state(run_dir)
+    if state in ("new", "failed"):
+        return True
+    if state != "resume":
+        return False
+    ck = run_dir / "checkpoint.bin"
+    head = checkpoint_header(ck)
+    return not ck.is_file() or (head is not None and head["samples_done"] == 0)
 
 
 def make_relaxed(cfg_dict: dict[str, Any], path: str) -> str:
@@ -701,14 +717,10 @@ def pack_longest_first(seconds: list[float], workers: int) -> list[float]:
 def _progress(run_dir: Path) -> tuple[float, int]:
     """(flow time done, samples done) of a point resumed from its checkpoint; (0, 0) if none
     can be read (the point then counts in full)."""
-    ck = run_dir / "checkpoint.bin"
-    try:
-        with ck.open("rb") as f:
-            n = int.from_bytes(f.read(8), "little")
-            head = json.loads(f.read(n))
-        return float(head["t"]), int(head["samples_done"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return 0.0, 0
+    from .run import checkpoint_header
+
+    head = checkpoint_header(run_dir / "checkpoint.bin")
+    return (head["t"], head["samples_done"]) if head else (0.0, 0)
 
 
 # ---------------------------------------------------------------------------- clusters
