@@ -203,6 +203,63 @@ def test_hard_cases_run_stably_and_conserve_mass(kw: dict) -> None:
     assert np.abs(m1 / m0 - 1).max() < 1e-12
 
 
+def _triangle(sep: float) -> list[list[float]]:
+    """Three discs (R = 8) a distance ``sep`` from the channel centre: a deep triple overlap."""
+    a = np.arange(3) * 2 * np.pi / 3
+    return [[round(24 + sep * math.cos(x), 3), round(24 + sep * math.sin(x), 3)] for x in a]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_placement_that_runs_away_at_the_fast_dt_relaxes_after_a_warm_up(
+        threads: int) -> None:
+    """Sharp discs in a triple overlap run away in the first steps at numerics = "fast"
+    (dt = 2, 0.9 of the bound for relaxed fields; the yielding study's dense placements hit
+    it). Simulation.relax starts again from the placement with a warm-up at dt / 4: the
+    relaxation then conserves each droplet's mass, ends on the paper numerics' fields within
+    the fast numerics' own error on a scene that needs no warm-up, and does not depend on
+    how it is sliced; a scene that does not run away is stepped as before."""
+    from rustdrops.errors import BlowupError
+    from rustdrops.run import _relax, relaxed_state
+
+    def cfg(sep: float, **kw) -> Config:
+        return Config(**{"L": 48, "centers": _triangle(sep), "t_relax": 200, "t_sim": 0,
+                         "flow": "imposed", "numerics": "fast", "threads": threads, **kw})
+
+    hard = cfg(6.0)
+    assert hard.dt_ == 2.0
+    bare = Simulation(hard)
+    with pytest.raises(BlowupError):
+        bare._e.relax(200.0)  # the engine alone
+    assert bare._e.relax_steps <= 20
+    sim = Simulation(hard)
+    m0 = np.array(sim.observe()["mass"])
+    sim.relax(200.0)
+    assert sim._e.relax_steps == 100 and sim.t == 0
+    assert np.abs(np.array(sim.observe()["mass"]) / m0 - 1).max() < 1e-12
+    sliced = Simulation(hard)
+    for _ in range(20):
+        sliced.relax(10.0)  # the run-away is in the second slice
+    assert sliced.state_bytes() == sim.state_bytes()
+    assert relaxed_state(hard) == sim.state_bytes()  # run()'s relaxation
+    # the warm-up costs no accuracy: against the paper numerics (dt = 0.5, 5-point)
+    ref = Simulation(hard.replace(numerics="paper"))
+    ref.relax(200.0)
+    err_hard = np.abs(sim.fields() - ref.fields()).max()
+    easy = cfg(8.0)
+    a, b = Simulation(easy), Simulation(easy.replace(numerics="paper"))
+    a.relax(200.0)
+    b.relax(200.0)
+    err_easy = np.abs(a.fields() - b.fields()).max()
+    assert err_hard < 2 * err_easy, (err_hard, err_easy)
+    untouched = Simulation(easy)
+    untouched._e.relax(200.0)
+    assert untouched.state_bytes() == a.state_bytes()
+    # a run-away that a warm-up does not cure is reported, naming it
+    worst = Simulation(cfg(0.5))
+    with pytest.raises(BlowupError, match="after a warm-up at dt = 0.5"):
+        _relax(worst, worst.config)
+
+
 def test_advective_cfl_is_refused_up_front() -> None:
     with pytest.raises(ConfigError, match=r"Pe: vmax dt = .* exceeds the advective limit"):
         Config(L=64, d=1.0, Pe=5e4)

@@ -3,6 +3,7 @@ inspected (fields as numpy arrays)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,12 @@ import pyarrow as pa
 
 from . import _rustdrops
 from .config import Config
+from .errors import BlowupError
+
+#: A blow-up of the relaxation after this many steps is not the placement's transient.
+WARMUP_WINDOW = 1000
+#: Steps of the config's dt that the warm-up (at dt / 4) stands for.
+WARMUP_STEPS = 5
 
 
 class Simulation:
@@ -72,8 +79,38 @@ class Simulation:
 
     # ------------------------------------------------------------------ time stepping
     def relax(self, t: float | None = None) -> None:
-        """Relax at Pe = 0 for ``t`` time units (default ``config.t_relax``)."""
-        self._e.relax(self.config.t_relax if t is None else float(t))
+        """Relax at Pe = 0 for ``t`` time units (default ``config.t_relax``).
+
+        The placement's sharp, overlapping discs can run away in the first steps at a dt
+        near the explicit bound (``numerics = "fast"`` on a dense random scene) although
+        the relaxed fields are stable at it: a relaxation that blows up within its first
+        :data:`WARMUP_WINDOW` steps starts again from the placement with a warm-up
+        (:meth:`_warm_up`) and goes on to the same step. Scenes that do not blow up are
+        stepped exactly as before; the path taken depends only on the config.
+        """
+        t = self.config.t_relax if t is None else float(t)
+        dt = float(self.config.dt_)
+        target = self._e.relax_steps + round(t / dt)
+        try:
+            self._e.relax(t)
+        except BlowupError:
+            if self.t != 0 or self._e.relax_steps > WARMUP_WINDOW:
+                raise  # not the placement's transient
+            small = 1.0 / math.ceil(4.0 / dt) if dt < 4.0 else 1.0
+            try:
+                self._warm_up(min(WARMUP_STEPS, target), small)
+                self._e.relax((target - self._e.relax_steps) * dt)
+            except BlowupError as e:
+                raise BlowupError(f"{e}; also after a warm-up at dt = {small:g}: the "
+                                  "placement overlaps too deeply for this dt (lower dt, or "
+                                  "packing_fraction)") from None
+
+    def _warm_up(self, steps: int, small: float) -> None:
+        """Relax the placement for ``steps`` of this dt at the step ``small`` (dt / 4, or the
+        largest legal step below it) and take those fields as that many relaxation steps."""
+        twin = Simulation(self.config.replace(dt=small, threads=1))
+        twin._e.relax(steps * float(self.config.dt_))
+        self._e.load_fields(twin.state_bytes(), relax_steps=steps)
 
     def advance(self, t: float) -> None:
         """Advance ``t`` time units with the flow on."""

@@ -1149,9 +1149,17 @@ impl Simulation {
     /// (dt, stencil, advection, ...; droplet count and box size must match) and reset both
     /// clocks to zero: for studies that restart one relaxed state with several integrators.
     pub fn load_fields(&mut self, data: &[u8]) -> Result<()> {
+        self.load_fields_relaxed(data, 0)
+    }
+
+    /// [`Sim::load_fields`], the fields then counting as `relax_steps` steps of this
+    /// simulation's relaxation (no flow time): a warm-up made under a smaller dt stands for
+    /// that many of this dt's steps, so the relaxation, its checkpoints and `load_relaxed`
+    /// go on counting from there.
+    pub fn load_fields_relaxed(&mut self, data: &[u8], relax_steps: u64) -> Result<()> {
         self.load_bytes_impl(data, false, false)?;
         self.step = 0;
-        self.relax_steps = 0;
+        self.relax_steps = relax_steps;
         Ok(())
     }
 

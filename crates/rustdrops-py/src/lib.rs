@@ -633,9 +633,13 @@ impl Engine {
     }
 
     /// Fields and box positions of a state saved under other numerics (dt, stencil, ...);
-    /// clocks reset to zero. For work-precision studies.
-    fn load_fields(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<()> {
-        self.sim.load_fields(data).map_err(|e| raise(py, e))
+    /// the flow clock at zero and the relaxation's at `relax_steps` (a warm-up's fields count
+    /// as that many steps). For work-precision studies and the relaxation's warm-up.
+    #[pyo3(signature = (data, relax_steps = 0))]
+    fn load_fields(&mut self, py: Python<'_>, data: &[u8], relax_steps: u64) -> PyResult<()> {
+        self.sim
+            .load_fields_relaxed(data, relax_steps)
+            .map_err(|e| raise(py, e))
     }
 }
 
