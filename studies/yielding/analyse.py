@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -103,6 +104,13 @@ class Run:
         return out
 
 
+def phi_of(family: str, cfg: Any) -> float:
+    """The nominal packing: the family's ``phi<value>`` (rough families above 0.91, which the
+    engine cannot carry as a label), else the config's packing_fraction."""
+    m = re.search(r"_phi([0-9]+(?:\.[0-9]+)?)", family)
+    return float(m.group(1)) if m else float(cfg.packing_fraction)
+
+
 def family_of(run_dir: Path, root: Path) -> str:
     rel = run_dir.relative_to(root).parts
     return rel[0]
@@ -137,7 +145,7 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
         dq = q[0] - qc[0]
         rows.append(dict(
             family=fam[r.dir], walls="rough" if rough else "smooth", flow=cfg.flow, eta=cfg.eta,
-            Phi=cfg.packing_fraction, L=cfg.L, d=cfg.d, Pe=cfg.Pe, Pe_d=cfg.Pe * cfg.d,
+            Phi=phi_of(fam[r.dir], cfg), L=cfg.L, d=cfg.d, Pe=cfg.Pe, Pe_d=cfg.Pe * cfg.d,
             seed=cfg.seed, t_sim=T, control=str(c.dir) if covered else "",
             V_par=v[0], V_ctrl=vc[0], dV=v[0] - vc[0], dV_h1=v[1] - vc[1], dV_h2=v[2] - vc[2],
             mobility=(v[0] - vc[0]) / cfg.Pe, mobility_raw=v[0] / cfg.Pe,

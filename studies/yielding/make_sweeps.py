@@ -30,6 +30,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   once per placement (`share_relaxation`), its Pe = 0 control a point of the same sweep,
   Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5); stage2_smooth_stokes_phi0.9_s<seed>.toml: the
   smooth-walled twins at Phi = 0.9 (the engine's random placement), the same points;
+* stage2_rough_stokes_phi1.0/1.05_s<seed>.toml: the same above jamming (nominal Phi = 1.0,
+  1.05; no packing_fraction label, which the engine caps at 0.91);
 * stage3_rough_stokes_phi<Phi>_s<seed>.toml: stage 2's Pe d = 0.05, 0.2 and control run to
   t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
@@ -56,6 +58,7 @@ import tomli_w
 
 HERE = Path(__file__).parent
 PHIS = (0.67, 0.8, 0.9)
+PHIS_DENSE = (1.0, 1.05)  # stage 2 above jamming (rough walls, explicit centres only)
 DS = (0.1, 0.5, 2.0)
 PED = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2, 6.4, 12.8)
 NAMED = {0.5: (0.62, 3.14, 15.7), 0.1: (9.44, 47.1)}  # the paper's named points
@@ -222,10 +225,26 @@ def main() -> None:
                                  "sweep": {"layout": layout, "share_relaxation": True}},
                       f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
                 names.append(n)
+    # stage 2 above jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 and 1.05 are
+    # effectively ~0.83-0.87 by body area (Phi = 0.8 / 0.9 are 0.70 / 0.77, below random close
+    # packing), the first place a jamming yield stress can appear. No packing_fraction label:
+    # the engine refuses >= 0.91 even with explicit centres; analyse.py reads Phi from the
+    # family name instead.
+    for phi in PHIS_DENSE:
+        for s in SEEDS:
+            b = base(num, "stokes", seed=s, d=0.5, **scenes.rough_scene(phi, s))
+            b["t_relax"] = T_RELAX2
+            n = f"stage2_rough_stokes_phi{phi}_s{s}"
+            write(od, n, f"stage2_rough_stokes_phi{phi}/s{s}",
+                  {"base": b, "points": stages[2],
+                   "sweep": {"layout": layout, "share_relaxation": True}},
+                  f"stage 2 above jamming: rough_stokes, nominal Phi = {phi}, seed {s}, d = 0.5 "
+                  f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
+            names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
-    # the same drives and control. Seed 1's placement blows up at relaxation step 11 under the
-    # fast numerics (dt = 2; under "imposed" too: a Cahn-Hilliard instability of the sharp,
-    # deeply overlapping initial discs, docs/yielding.md section 8), so seed 3 stands in
+    # the same drives and control. Seed 1's placement blew up at relaxation step 11 under the
+    # fast numerics before the relaxation's warm-up (docs/performance.md section 11), so seed 3
+    # stood in for it in stage 2
     for s in (0, 1, 2, 3):
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5)
         b["t_relax"] = T_RELAX2
