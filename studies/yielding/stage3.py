@@ -1,0 +1,135 @@
+"""Stage 3 of the yielding study (docs/yielding.md, section 8.1): does the drive-driven velocity
+of the small drives stay flat to a strain well beyond an emulsion's yield strain, or decay as a
+solid below its yield stress would once it has loaded elastically?
+
+    python studies/yielding/stage3.py        # > results/stage3.md, docs/figures/yielding_stage3.png
+
+For every finished stage-3 point (runs/stage3_*/, t_sim = 4e6) and its Pe = 0 control (the same
+sweep, the same relaxed state, analyse.py's pairing):
+
+* ``mob_<lo>_<hi>``: mobility (V_par - V_ctrl)/Pe over windows of flow time: [2e5, 4e5] (stage
+  2's window: the two runs are the same bytes up to 4e5, so it must equal stage 2's point,
+  ``mob_stage2``), [1e6, 2.5e6] and [2.5e6, 4e6] (the third and last of the run after 1e6);
+* ``mob_err``: the standard error of the mobility over the second half from its 10 blocks of 2e5
+  (blocks longer than the creep's correlation time, which is not measured: a lower bound if
+  the creep is slower);
+* ``strain_end``: 3 x / L with x the drive-driven displacement integrated over the whole run (as
+  analyse.py's strain), and ``strain_at_2e5``: the same at t = 2e5, the end of the loading
+  transient seen in stage 2;
+* ``flat``: the last window's mobility within 2 ``mob_err`` of the one before it.
+
+The figure: the block mobility against flow time, and the strain, per point.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import polars as pl
+from analyse import Run, _key, family_of, finished_points, phi_of
+
+HERE = Path(__file__).parent
+DOCS = HERE.parent.parent / "docs" / "figures"
+BLOCK = 2e5
+WINDOWS = ((2e5, 4e5), (1e6, 2.5e6), (2.5e6, 4e6))
+
+
+def pairs(root: Path) -> list[tuple[str, Run, Run]]:
+    runs = [(family_of(d, root), Run(d)) for d in finished_points(root)
+            if family_of(d, root).startswith("stage3_")]
+    ctrl = {(f, _key(r.cfg)): r for f, r in runs if r.cfg.Pe == 0.0}
+    return [(f, r, ctrl[(f, _key(r.cfg))]) for f, r in runs
+            if r.cfg.Pe > 0 and (f, _key(r.cfg)) in ctrl]
+
+
+def drive_velocity(r: Run, c: Run) -> tuple[np.ndarray, np.ndarray]:
+    """(t, V_par - V_ctrl) on the point's sample times (the control sampled alike)."""
+    n = min(r.t.size, c.t.size)
+    assert np.array_equal(r.t[:n], c.t[:n]), "point and control sampled at other times"
+    return r.t[:n], r.vpar[:n] - c.vpar[:n]
+
+
+def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tuple]]:
+    out, curves = [], []
+    for fam, r, c in pairs(root):
+        cfg = r.cfg
+        t, dv = drive_velocity(r, c)
+        pe = cfg.Pe
+
+        def mob(lo: float, hi: float, t: np.ndarray = t, dv: np.ndarray = dv,
+                pe: float = pe) -> float:
+            m = (t >= lo) & (t <= hi)
+            return float(dv[m].mean() / pe) if m.any() else float("nan")
+
+        edges = np.arange(0.0, cfg.t_sim + 1, BLOCK)
+        blocks = np.array([mob(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)])
+        mid = 0.5 * (edges[:-1] + edges[1:])
+        half = blocks[mid > cfg.t_sim / 2]
+        err = float(half.std(ddof=1) / np.sqrt(half.size))
+        # displacement: the trapezoid of dV (in V) over t, times V (sites per time unit)
+        x = np.concatenate([[0.0], np.cumsum(0.5 * (dv[1:] + dv[:-1]) * np.diff(t))]) * r.v_unit
+        strain = 3 * x / cfg.L
+        s2 = float("nan")
+        if stage2 is not None:
+            f2 = fam.replace("stage3_", "stage2_", 1)
+            hit = stage2.filter((pl.col("family") == f2) & (pl.col("seed") == cfg.seed)
+                                & ((pl.col("Pe") - pe).abs() < 1e-9))
+            if hit.height:
+                s2 = float(hit["mobility"][0])
+        w = {f"mob_{lo:.0e}_{hi:.0e}".replace("+0", ""): mob(lo, hi) for lo, hi in WINDOWS}
+        last, before = mob(*WINDOWS[2]), mob(*WINDOWS[1])
+        out.append(dict(family=fam, Phi=phi_of(fam, cfg), d=cfg.d, Pe=pe, Pe_d=pe * cfg.d,
+                        seed=cfg.seed, mob_stage2=s2, **w, mob_err=err,
+                        strain_at_2e5=float(np.interp(2e5, t, strain)),
+                        strain_end=float(strain[-1]),
+                        flat=bool(abs(last - before) <= 2 * err)))
+        curves.append((f"{fam} Pe d = {pe * cfg.d:g}", mid, blocks, t, strain))
+    return out, curves
+
+
+def plot(curves: list[tuple], path: Path) -> None:
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    for label, mid, blocks, t, strain in curves:
+        a.plot(mid / 1e6, blocks, "o-", ms=3, label=label)
+        b.plot(t / 1e6, strain, label=label)
+    a.axhline(0.0, color="k", lw=0.5)
+    a.set_xlabel("flow time t / 10^6")
+    a.set_ylabel("mobility (V_par - V_ctrl) / Pe, blocks of 2e5")
+    b.set_xlabel("flow time t / 10^6")
+    b.set_ylabel("drive-driven strain 3 x / L")
+    a.legend(fontsize=7)
+    fig.suptitle("Stage 3: rough walls, stokes, d = 0.5, small drives to t = 4e6")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default=str(HERE / "runs"))
+    ap.add_argument("--out", default=str(HERE / "results"))
+    a = ap.parse_args()
+    pts = Path(a.out) / "points.parquet"
+    stage2 = pl.read_parquet(pts) if pts.is_file() else None
+    r, curves = rows(Path(a.runs), stage2)
+    if not r:
+        print(f"no finished stage-3 point with its control under {a.runs}")
+        return
+    t = pl.DataFrame(r).sort("family", "seed", "Pe")
+    t.write_parquet(Path(a.out) / "stage3.parquet")
+    plot(curves, DOCS / "yielding_stage3.png")
+    with pl.Config(tbl_rows=100, tbl_cols=20, tbl_width_chars=250, float_precision=4,
+                   tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
+                   tbl_hide_column_data_types=True):
+        print("## stage 3: mobility over windows of flow time (point - control), strain")
+        print(t)
+
+
+if __name__ == "__main__":
+    main()
