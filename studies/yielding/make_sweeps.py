@@ -59,6 +59,9 @@ import tomli_w
 HERE = Path(__file__).parent
 PHIS = (0.67, 0.8, 0.9)
 PHIS_DENSE = (1.0, 1.05)  # stage 2 above jamming (rough walls, explicit centres only)
+# at 1.05 a squeezed droplet reaches the edge of a 32-site box in the relaxation (seed 0, step
+# 679, paper and fast numerics alike); 40 sites relax it (checked to t = 4000)
+L_SUB_DENSE = {1.05: 40}
 DS = (0.1, 0.5, 2.0)
 PED = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2, 6.4, 12.8)
 NAMED = {0.5: (0.62, 3.14, 15.7), 0.1: (9.44, 47.1)}  # the paper's named points
@@ -234,6 +237,8 @@ def main() -> None:
         for s in SEEDS:
             b = base(num, "stokes", seed=s, d=0.5, **scenes.rough_scene(phi, s))
             b["t_relax"] = T_RELAX2
+            if phi in L_SUB_DENSE:
+                b["L_sub"] = L_SUB_DENSE[phi]
             n = f"stage2_rough_stokes_phi{phi}_s{s}"
             write(od, n, f"stage2_rough_stokes_phi{phi}/s{s}",
                   {"base": b, "points": stages[2],
