@@ -228,8 +228,9 @@ def test_a_placement_that_runs_away_at_the_fast_dt_relaxes_after_a_warm_up(
     hard = cfg(6.0)
     assert hard.dt_ == 2.0
     bare = Simulation(hard)
-    with pytest.raises(BlowupError):
-        bare._e.relax(200.0)  # the engine alone
+    with pytest.raises(BlowupError, match=r"in the relaxation at t_relax = \d+ \(relaxation "
+                       r"step \d+\) in droplet \d: phi = .*explicit bound [0-9.]+$"):
+        bare._e.relax(200.0)  # the engine alone; the error names the relaxation's clock
     assert bare._e.relax_steps <= 20
     sim = Simulation(hard)
     m0 = np.array(sim.observe()["mass"])

@@ -11,7 +11,7 @@ import pyarrow as pa
 
 from . import _rustdrops
 from .config import Config
-from .errors import BlowupError
+from .errors import BlowupError, EscapeError
 
 #: A blow-up of the relaxation after this many steps is not the placement's transient.
 WARMUP_WINDOW = 1000
@@ -83,7 +83,8 @@ class Simulation:
 
         The placement's sharp, overlapping discs can run away in the first steps at a dt
         near the explicit bound (``numerics = "fast"`` on a dense random scene) although
-        the relaxed fields are stable at it: a relaxation that blows up within its first
+        the relaxed fields are stable at it: a relaxation that blows up (or whose run-away
+        first reaches a box's edge, an ``EscapeError``) within its first
         :data:`WARMUP_WINDOW` steps starts again from the placement with a warm-up
         (:meth:`_warm_up`) and goes on to the same step. Scenes that do not blow up are
         stepped exactly as before; the path taken depends only on the config.
@@ -93,7 +94,7 @@ class Simulation:
         target = self._e.relax_steps + round(t / dt)
         try:
             self._e.relax(t)
-        except BlowupError:
+        except (BlowupError, EscapeError):  # a run-away can first show as a box's edge
             if self.t != 0 or self._e.relax_steps > WARMUP_WINDOW:
                 raise  # not the placement's transient
             small = 1.0 / math.ceil(4.0 / dt) if dt < 4.0 else 1.0
@@ -104,6 +105,8 @@ class Simulation:
                 raise BlowupError(f"{e}; also after a warm-up at dt = {small:g}: the "
                                   "placement overlaps too deeply for this dt (lower dt, or "
                                   "packing_fraction)") from None
+            except EscapeError as e:
+                raise EscapeError(f"{e} (also after a warm-up at dt = {small:g})") from None
 
     def _warm_up(self, steps: int, small: float) -> None:
         """Relax the placement for ``steps`` of this dt at the step ``small`` (dt / 4, or the

@@ -10,9 +10,12 @@ pub enum Error {
     Config { key: String, msg: String },
     /// A field went non-finite or ran away during integration.
     #[error(
-        "numerical blow-up at t = {t} (step {step}) in droplet {droplet}: {what}; likely cause: {hint}"
+        "numerical blow-up {} in droplet {droplet}: {what}; likely cause: {hint}",
+        when(*relax, *t, *step)
     )]
     Blowup {
+        /// During the Pe = 0 relaxation: `t` and `step` are then the relaxation's own.
+        relax: bool,
         t: f64,
         step: u64,
         droplet: usize,
@@ -21,10 +24,12 @@ pub enum Error {
     },
     /// A droplet's body reached the edge of its co-moving subdomain.
     #[error(
-        "droplet {droplet} reached the edge of its {l_sub}-site subdomain at t = {t} (step {step}); \
-         increase L_sub or lower Pe/d"
+        "droplet {droplet} reached the edge of its {l_sub}-site subdomain {}; increase L_sub or \
+         lower Pe/d",
+        when(*relax, *t, *step)
     )]
     Escape {
+        relax: bool,
         t: f64,
         step: u64,
         droplet: usize,
@@ -46,6 +51,16 @@ pub enum Error {
     /// A checkpoint could not be decoded.
     #[error("checkpoint: {0}")]
     Checkpoint(String),
+}
+
+/// When a failure happened: flow time and step, or the relaxation's (the flow clock is still 0
+/// there, which would read as the first step of the flow).
+fn when(relax: bool, t: f64, step: u64) -> String {
+    if relax {
+        format!("in the relaxation at t_relax = {t} (relaxation step {step})")
+    } else {
+        format!("at t = {t} (step {step})")
+    }
 }
 
 impl Error {

@@ -183,20 +183,20 @@ pub fn random_centers(p: &Params, n: usize, seed: u64) -> Result<Vec<(f64, f64)>
 }
 
 /// Health checks on fresh moments `ms` (one per box), then recentre every box whose body
-/// centroid is more than 2 sites off its box centre. `t`, `step` only label an error. Returns
-/// whether any box moved.
+/// centroid is more than 2 sites off its box centre. `relax`, `t`, `step` only label an error
+/// (the relaxation's clock during the relaxation). Returns whether any box moved.
 fn recentre<B: std::ops::DerefMut<Target = Subdomain>>(
     boxes: &mut [B],
     ms: &[Moments],
     geo: &Geom,
     params: &Params,
-    t: f64,
-    step: u64,
+    (relax, t, step): (bool, f64, u64),
 ) -> Result<bool> {
     for (i, m) in ms.iter().enumerate() {
         if let Some((v, r, c)) = m.bad {
             let b = &boxes[i];
             return Err(Error::Blowup {
+                relax,
                 t,
                 step,
                 droplet: i,
@@ -205,16 +205,25 @@ fn recentre<B: std::ops::DerefMut<Target = Subdomain>>(
                     (b.ox + c as i64).rem_euclid(geo.lx as i64),
                     b.oy + r as i64
                 ),
-                hint: format!(
-                    "dt = {} against the explicit bound {:.4}, or Pe = {} too high",
-                    params.dt,
-                    params.dt_bound(),
-                    params.pe
-                ),
+                hint: if relax {
+                    format!(
+                        "dt = {} against the explicit bound {:.4}",
+                        params.dt,
+                        params.dt_bound()
+                    )
+                } else {
+                    format!(
+                        "dt = {} against the explicit bound {:.4}, or Pe = {} too high",
+                        params.dt,
+                        params.dt_bound(),
+                        params.pe
+                    )
+                },
             });
         }
         if m.edge_max > 0.25 * PHI0 && !boxes[i].frozen {
             return Err(Error::Escape {
+                relax,
                 t,
                 step,
                 droplet: i,
@@ -298,10 +307,9 @@ fn check_phase<B: std::ops::DerefMut<Target = Subdomain>>(
     ms: &[Moments],
     geo: &Geom,
     params: &Params,
-    t: f64,
-    step: u64,
+    clock: (bool, f64, u64),
 ) -> Result<bool> {
-    let moved = recentre(boxes, ms, geo, params, t, step)?;
+    let moved = recentre(boxes, ms, geo, params, clock)?;
     if moved {
         let origins: Vec<(i64, i64)> = boxes.iter().map(|b| (b.ox, b.oy)).collect();
         for (b, a) in boxes
@@ -668,10 +676,14 @@ impl Simulation {
                 self.relax_steps = counter;
             }
             if check && phases.contains(&Phase::Check) {
-                let step = self.step;
-                let time = self.time();
+                let clock = if on {
+                    (false, self.time(), self.step)
+                } else {
+                    let n = self.relax_steps;
+                    (true, n as f64 * self.params.dt, n)
+                };
                 let mut refs: Vec<&mut Subdomain> = self.boxes.iter_mut().collect();
-                check_phase(&mut refs, &ms, &geo, &self.params, time, step)?;
+                check_phase(&mut refs, &ms, &geo, &self.params, clock)?;
                 self.alone_at = self.boxes.iter().map(|b| (b.ox, b.oy)).collect();
             }
         }
@@ -748,9 +760,8 @@ impl Simulation {
             Phase::Check => {
                 let ms: Vec<Moments> = moms.iter().map(|m| *m.0.lock().unwrap()).collect();
                 let mut guards: Vec<_> = cells.iter().map(|c| c.0.write().unwrap()).collect();
-                let step = if on { counter } else { flow_step };
-                let time = step as f64 * params.dt;
-                match check_phase(&mut guards, &ms, &geo, params, time, step) {
+                let clock = (!on, counter as f64 * params.dt, counter);
+                match check_phase(&mut guards, &ms, &geo, params, clock) {
                     Err(e) => fail(s + 1, e),
                     Ok(true) => {
                         let oy: Vec<i64> = guards.iter().map(|b| b.oy).collect();
