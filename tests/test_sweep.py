@@ -494,6 +494,15 @@ def test_shared_relaxation_gives_the_same_bytes(tmp_path: Path) -> None:
         a = pq.read_table(tmp_path / "s" / pe / "trajectory.parquet")
         b = pq.read_table(tmp_path / "o" / pe / "trajectory.parquet")
         assert a.equals(b)
+    # a lone point later finds the state in _relaxed/ and starts from it (not relaxing again)
+    lone = {"base": base, "grid": {"Pe": [2.0]}}
+    logs = []
+    run_sweep(SweepSpec.from_dict({**lone, "sweep": {"share_relaxation": True}}),
+              tmp_path / "s", workers=1, log=logs.append)
+    run_sweep(SweepSpec.from_dict(lone), tmp_path / "o2", workers=1, log=lambda s: None)
+    assert any("1 points share 1 relaxation" in s for s in logs)
+    assert pq.read_table(tmp_path / "s" / "Pe=2.0" / "trajectory.parquet").equals(
+        pq.read_table(tmp_path / "o2" / "Pe=2.0" / "trajectory.parquet"))
     with pytest.raises(ConfigError, match="share_relaxation: must be true or false"):
         SweepSpec.from_dict({**spec, "sweep": {"share_relaxation": "yes"}})
 

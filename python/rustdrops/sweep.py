@@ -302,7 +302,8 @@ def shared_relaxations(spec: SweepSpec, points: list[Point], out: Path
     """Under ``[sweep] share_relaxation``: the groups of points that have not sampled yet
     (new, failed, or killed before their first sample: :func:`_unsampled`; with a relaxation
     and no dt pilot) that share one relaxation, by its file name in ``out/_relaxed/`` (a hash
-    of :func:`relax_key`); groups of one relax on their own."""
+    of :func:`relax_key`); a group of one relaxes on its own unless its state is there already
+    (made by an earlier sweep, or copied in to continue a study from it)."""
     if not spec.sweep.get("share_relaxation", False):
         return {}
     groups: dict[str, list[Point]] = {}
@@ -311,7 +312,8 @@ def shared_relaxations(spec: SweepSpec, points: list[Point], out: Path
         if cfg.t_relax > 0 and cfg.target_error is None and _unsampled(out / p.relpath):
             name = hashlib.sha256(relax_key(cfg).encode()).hexdigest()[:16]
             groups.setdefault(name, []).append(p)
-    return {k: v for k, v in groups.items() if len(v) >= 2}
+    return {k: v for k, v in groups.items()
+            if len(v) >= 2 or (out / "_relaxed" / f"{k}.bin").is_file()}
 
 
 def _unsampled(run_dir: Path) -> bool:

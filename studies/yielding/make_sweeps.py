@@ -73,6 +73,7 @@ T_CONTROL = 800000
 T_RELAX2 = 500000  # stage 2's shared relaxation
 T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
 T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
+T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
 
 
 def t_sim(ped: float) -> int:
@@ -245,6 +246,22 @@ def main() -> None:
                    "sweep": {"layout": layout, "share_relaxation": True}},
                   f"stage 2 above jamming: rough_stokes, nominal Phi = {phi}, seed {s}, d = 0.5 "
                   f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
+            names.append(n)
+    # stage 3b: stage 3 found Pe d = 0.2 arresting after a strain of ~0.15 (section 8.1), a
+    # strain the larger drives of stage 2 never reached: Pe d = 0.8 to t_sim = 1e6 (strain ~0.45
+    # if it flows on), from the same relaxed state, beside stage 3 in the same family (its
+    # Pe = 0 control covers the window; analyse.py and stage3.py pair it from there)
+    for phi in (0.8, 0.9):
+        for s in SEEDS:
+            b = base(num, "stokes", seed=s, packing_fraction=phi, d=0.5,
+                     **scenes.rough_scene(phi, s))
+            b["t_relax"] = T_RELAX2
+            n = f"stage3b_rough_stokes_phi{phi}_s{s}"
+            write(od, n, f"stage3_rough_stokes_phi{phi}/s{s}_long",
+                  {"base": b, "points": [{"t_sim": T_STAGE3B, "Pe": [pe_of(0.8, 0.5)]}],
+                   "sweep": {"layout": layout, "share_relaxation": True}},
+                  f"stage 3b: rough_stokes_phi{phi}_s{s}, d = 0.5, Pe d = 0.8 for "
+                  f"{T_STAGE3B:.0e} from stage 2's relaxation (control: stage 3's)")
             names.append(n)
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
     # the same drives and control. Seed 1's placement blew up at relaxation step 11 under the

@@ -40,6 +40,10 @@ BLOCK = 2e5
 WINDOWS = ((2e5, 4e5), (1e6, 2.5e6), (2.5e6, 4e6))
 
 
+def _e(x: float) -> str:
+    return f"{x:.2g}".replace("e+0", "e").replace("e+", "e")
+
+
 def pairs(root: Path) -> list[tuple[str, Run, Run]]:
     runs = [(family_of(d, root), Run(d)) for d in finished_points(root)
             if family_of(d, root).startswith("stage3_")]
@@ -82,7 +86,7 @@ def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tupl
                                 & ((pl.col("Pe") - pe).abs() < 1e-9))
             if hit.height:
                 s2 = float(hit["mobility"][0])
-        w = {f"mob_{lo:.0e}_{hi:.0e}".replace("+0", ""): mob(lo, hi) for lo, hi in WINDOWS}
+        w = {f"mob_{_e(lo)}_{_e(hi)}": mob(lo, hi) for lo, hi in WINDOWS}
         last, before = mob(*WINDOWS[2]), mob(*WINDOWS[1])
         out.append(dict(family=fam, Phi=phi_of(fam, cfg), d=cfg.d, Pe=pe, Pe_d=pe * cfg.d,
                         seed=cfg.seed, mob_stage2=s2, **w, mob_err=err,
