@@ -7,15 +7,18 @@ solid below its yield stress would once it has loaded elastically?
 For every finished stage-3 point (runs/stage3_*/, t_sim = 4e6) and its Pe = 0 control (the same
 sweep, the same relaxed state, analyse.py's pairing):
 
-* ``mob_<lo>_<hi>``: mobility (V_par - V_ctrl)/Pe over windows of flow time: [2e5, 4e5] (stage
-  2's window: the two runs are the same bytes up to 4e5, so it must equal stage 2's point,
-  ``mob_stage2``), [1e6, 2.5e6] and [2.5e6, 4e6] (the third and last of the run after 1e6);
-* ``mob_err``: the standard error of the mobility over the second half from its 10 blocks of 2e5
+* mobility (V_par - V_ctrl)/Pe over windows of flow time: ``mob_stage2_window``, stage 2's
+  window [t2/2, t2] of the same point (t2 = 4e5 or 2e5: the two runs are the same bytes up to
+  t2, so it must equal stage 2's own ``mob_stage2``), ``mob_mid`` over [0.25, 0.625] t_sim and
+  ``mob_last`` over [0.625, 1] t_sim (``mid``, ``last``: the windows);
+* ``mob_err``: the standard error of the mobility over the second half from its blocks of 2e5
   (blocks longer than the creep's correlation time, which is not measured: a lower bound if
   the creep is slower);
 * ``strain_end``: 3 x / L with x the drive-driven displacement integrated over the whole run (as
   analyse.py's strain), and ``strain_at_2e5``: the same at t = 2e5, the end of the loading
   transient seen in stage 2;
+* ``V_par_end``, ``V_ctrl_end``: the point's and the control's own mean V_par over the last
+  block (against the paper's stuck threshold 2.5e-3);
 * ``flat``: the last window's mobility within 2 ``mob_err`` of the one before it.
 
 The figure: the block mobility against flow time, and the strain, per point.
@@ -37,7 +40,6 @@ from analyse import Run, _key, family_of, finished_points, phi_of
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
 BLOCK = 2e5
-WINDOWS = ((2e5, 4e5), (1e6, 2.5e6), (2.5e6, 4e6))
 
 
 def _e(x: float) -> str:
@@ -79,17 +81,22 @@ def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tupl
         # displacement: the trapezoid of dV (in V) over t, times V (sites per time unit)
         x = np.concatenate([[0.0], np.cumsum(0.5 * (dv[1:] + dv[:-1]) * np.diff(t))]) * r.v_unit
         strain = 3 * x / cfg.L
-        s2 = float("nan")
+        s2, t2 = float("nan"), 0.0
         if stage2 is not None:
             f2 = fam.replace("stage3_", "stage2_", 1)
             hit = stage2.filter((pl.col("family") == f2) & (pl.col("seed") == cfg.seed)
                                 & ((pl.col("Pe") - pe).abs() < 1e-9))
             if hit.height:
-                s2 = float(hit["mobility"][0])
-        w = {f"mob_{_e(lo)}_{_e(hi)}": mob(lo, hi) for lo, hi in WINDOWS}
-        last, before = mob(*WINDOWS[2]), mob(*WINDOWS[1])
+                s2, t2 = float(hit["mobility"][0]), float(hit["t_sim"][0])
+        T = cfg.t_sim
+        w = {"mob_stage2_window": mob(t2 / 2, t2) if t2 else float("nan"),
+             "mid": f"{_e(0.25 * T)}-{_e(0.625 * T)}", "mob_mid": mob(0.25 * T, 0.625 * T),
+             "last": f"{_e(0.625 * T)}-{_e(T)}", "mob_last": mob(0.625 * T, T)}
+        last, before = w["mob_last"], w["mob_mid"]
         out.append(dict(family=fam, Phi=phi_of(fam, cfg), d=cfg.d, Pe=pe, Pe_d=pe * cfg.d,
                         seed=cfg.seed, mob_stage2=s2, **w, mob_err=err,
+                        V_par_end=r.v_mean(cfg.t_sim - BLOCK, cfg.t_sim),
+                        V_ctrl_end=c.v_mean(cfg.t_sim - BLOCK, cfg.t_sim),
                         strain_at_2e5=float(np.interp(2e5, t, strain)),
                         strain_end=float(strain[-1]),
                         flat=bool(abs(last - before) <= 2 * err)))
@@ -108,7 +115,7 @@ def plot(curves: list[tuple], path: Path) -> None:
     b.set_xlabel("flow time t / 10^6")
     b.set_ylabel("drive-driven strain 3 x / L")
     a.legend(fontsize=7)
-    fig.suptitle("Stage 3: rough walls, stokes, d = 0.5, small drives to t = 4e6")
+    fig.suptitle("Stages 3 and 3b: rough walls, stokes, d = 0.5, drives run 5-10x stage 2")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
