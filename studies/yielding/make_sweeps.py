@@ -30,7 +30,7 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   once per placement (`share_relaxation`), its Pe = 0 control a point of the same sweep,
   Pe d = 0.05, 0.2 (4e5) and 0.8, 3.2 (2e5); stage2_smooth_stokes_phi0.9_s<seed>.toml: the
   smooth-walled twins at Phi = 0.9 (the engine's random placement), the same points;
-* stage2_rough_stokes_phi1.0/1.05_s<seed>.toml: the same above jamming (nominal Phi = 1.0,
+* stage2_rough_stokes_phi1.0/1.05_s<seed>.toml: the same at jamming (nominal Phi = 1.0,
   1.05; no packing_fraction label, which the engine caps at 0.91);
 * stage3_rough_stokes_phi<Phi>_s<seed>.toml: stage 2's Pe d = 0.05, 0.2 and control run to
   t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
@@ -58,7 +58,7 @@ import tomli_w
 
 HERE = Path(__file__).parent
 PHIS = (0.67, 0.8, 0.9)
-PHIS_DENSE = (1.0, 1.05)  # stage 2 above jamming (rough walls, explicit centres only)
+PHIS_DENSE = (1.0, 1.05)  # stage 2 at jamming (rough walls, explicit centres only)
 # at 1.05 a squeezed droplet reaches the edge of a 32-site box in the relaxation (seed 0, step
 # 679, paper and fast numerics alike); 40 sites relax it (checked to t = 4000)
 L_SUB_DENSE = {1.05: 40}
@@ -229,9 +229,10 @@ def main() -> None:
                                  "sweep": {"layout": layout, "share_relaxation": True}},
                       f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
                 names.append(n)
-    # stage 2 above jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 and 1.05 are
-    # effectively ~0.83-0.87 by body area (Phi = 0.8 / 0.9 are 0.70 / 0.77, below random close
-    # packing), the first place a jamming yield stress can appear. No packing_fraction label:
+    # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
+    # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
+    # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour
+    # fills the larger boxes). No packing_fraction label:
     # the engine refuses >= 0.91 even with explicit centres; analyse.py reads Phi from the
     # family name instead.
     for phi in PHIS_DENSE:
@@ -244,7 +245,7 @@ def main() -> None:
             write(od, n, f"stage2_rough_stokes_phi{phi}/s{s}",
                   {"base": b, "points": stages[2],
                    "sweep": {"layout": layout, "share_relaxation": True}},
-                  f"stage 2 above jamming: rough_stokes, nominal Phi = {phi}, seed {s}, d = 0.5 "
+                  f"stage 2 at jamming: rough_stokes, nominal Phi = {phi}, seed {s}, d = 0.5 "
                   f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
             names.append(n)
     # stage 3b: stage 3 found Pe d = 0.2 arresting after a strain of ~0.15 (section 8.1), a
