@@ -41,6 +41,9 @@ class Simulation:
             cfg.threads,
         )
         self._e.set_check_every(cfg.check_every)
+        # the fields are this config's own placement (or a state of its path, load_state):
+        # a relaxation that runs away may start again from it (relax)
+        self._own_placement = True
 
     # ------------------------------------------------------------------ state
     @property
@@ -95,8 +98,9 @@ class Simulation:
         try:
             self._e.relax(t)
         except (BlowupError, EscapeError):  # a run-away can first show as a box's edge
-            if self.t != 0 or self._e.relax_steps > WARMUP_WINDOW:
-                raise  # not the placement's transient
+            if (self.t != 0 or self._e.relax_steps > WARMUP_WINDOW
+                    or not self._own_placement):
+                raise  # not the placement's transient (or fields set by hand)
             small = 1.0 / math.ceil(4.0 / dt) if dt < 4.0 else 1.0
             try:
                 self._warm_up(min(WARMUP_STEPS, target), small)
@@ -156,6 +160,7 @@ class Simulation:
         return self._e.box_field(int(i))
 
     def set_box_field(self, i: int, data: np.ndarray) -> None:
+        self._own_placement = False  # a relaxation that runs away is not retried
         a = np.ascontiguousarray(data, dtype=np.float64)
         if a.shape != self.box_shape:
             raise ValueError(f"field must have shape {self.box_shape}, got {a.shape}")
@@ -225,4 +230,5 @@ class Simulation:
         """Load the fields and box positions of a state saved by :meth:`state_bytes` under other
         numerics (dt, laplacian, advection, ...; same droplets and box size) and reset the
         clocks to zero: restart one relaxed state with several integrators."""
+        self._own_placement = False  # a relaxation that runs away is not retried
         self._e.load_fields(data)
