@@ -50,6 +50,13 @@ HERE = Path(__file__).parent
 Q_ROUGH = {128: 0.9021, 96: 0.876, 64: 0.829}  # asperities.txt: one half disc per wall, Lx = 128
 
 
+def markdown(rows: int = 100, width: int = 250) -> pl.Config:
+    """The study's printed tables: Markdown, no shape or dtype lines, 4 decimals."""
+    return pl.Config(tbl_rows=rows, tbl_cols=30, tbl_width_chars=width, float_precision=4,
+                     tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
+                     tbl_hide_column_data_types=True)
+
+
 def finished_points(root: Path) -> list[Path]:
     return sorted(p.parent for p in root.rglob("observables.parquet"))
 
@@ -199,9 +206,7 @@ def main() -> None:
     out.mkdir(parents=True, exist_ok=True)
     table.write_parquet(out / "points.parquet")
     summary.write_parquet(out / "summary.parquet")
-    with pl.Config(tbl_rows=200, tbl_cols=30, tbl_width_chars=250, float_precision=4,
-                   tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
-                   tbl_hide_column_data_types=True):
+    with markdown(rows=200):
         print("## per point (window: the second half of t_sim; d = point - Pe = 0 control)")
         print(table.select("family", "d", "Pe_d", "seed", "t_sim", "V_par", "V_ctrl", "dV",
                            "dV_h1", "dV_h2", "mobility", "dQ_rough", "dQ_rough_h1",

@@ -69,6 +69,7 @@ SEEDS = (0, 1, 2)
 MODELS = {"dry": {"flow": "imposed"}, "stokes": {"flow": "stokes"},
           "stokes10": {"flow": "stokes", "eta": 6800.0}}
 T_RELAX = 50000
+LAYOUT = ["d", "Pe", "seed", "t_sim"]  # the run directories of a family's sweep
 T_CONTROL = 800000
 T_RELAX2 = 500000  # stage 2's shared relaxation
 T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
@@ -118,6 +119,14 @@ def write(outdir: Path, name: str, out: str, data: dict, note: str) -> None:
     (outdir / f"{name}.toml").write_text(head + tomli_w.dumps(data))
 
 
+def write_shared(outdir: Path, names: list[str], name: str, out: str, b: dict,
+                 pts: list[dict], note: str) -> None:
+    """A stage file: its points share one relaxation (``[sweep] share_relaxation``)."""
+    write(outdir, name, out, {"base": b, "points": pts,
+                              "sweep": {"layout": LAYOUT, "share_relaxation": True}}, note)
+    names.append(name)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--numerics", default="fast", choices=("fast", "paper"))
@@ -127,7 +136,7 @@ def main() -> None:
     od.mkdir(parents=True, exist_ok=True)
     num = a.numerics
     names = []
-    layout = ["d", "Pe", "seed", "t_sim"]
+    layout = LAYOUT
     for model in MODELS:
         # smooth walls: the engine's random placement from the seed
         for phi in PHIS:
@@ -225,10 +234,8 @@ def main() -> None:
                         "control" if stage == 2 else
                         f", d = 0.5, Pe d = 0.05, 0.2 and the control for {T_STAGE3:.0e} from "
                         "stage 2's relaxation")
-                write(od, n, o, {"base": b, "points": pts,
-                                 "sweep": {"layout": layout, "share_relaxation": True}},
-                      f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
-                names.append(n)
+                write_shared(od, names, n, o, b, pts,
+                             f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour
@@ -242,12 +249,9 @@ def main() -> None:
             if phi in L_SUB_DENSE:
                 b["L_sub"] = L_SUB_DENSE[phi]
             n = f"stage2_rough_stokes_phi{phi}_s{s}"
-            write(od, n, f"stage2_rough_stokes_phi{phi}/s{s}",
-                  {"base": b, "points": stages[2],
-                   "sweep": {"layout": layout, "share_relaxation": True}},
-                  f"stage 2 at jamming: rough_stokes, nominal Phi = {phi}, seed {s}, d = 0.5 "
-                  f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
-            names.append(n)
+            write_shared(od, names, n, f"stage2_rough_stokes_phi{phi}/s{s}", b, stages[2],
+                         f"stage 2 at jamming: rough_stokes, nominal Phi = {phi}, seed {s}, "
+                         f"d = 0.5 relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
     # stage 3b: stage 3 found Pe d = 0.2 arresting after a strain of ~0.15 (section 8.1), a
     # strain the larger drives of stage 2 never reached: Pe d = 0.8 to t_sim = 1e6 (strain ~0.45
     # if it flows on), from the same relaxed state, beside stage 3 in the same family (its
@@ -258,12 +262,10 @@ def main() -> None:
                      **scenes.rough_scene(phi, s))
             b["t_relax"] = T_RELAX2
             n = f"stage3b_rough_stokes_phi{phi}_s{s}"
-            write(od, n, f"stage3_rough_stokes_phi{phi}/s{s}_long",
-                  {"base": b, "points": [{"t_sim": T_STAGE3B, "Pe": [pe_of(0.8, 0.5)]}],
-                   "sweep": {"layout": layout, "share_relaxation": True}},
-                  f"stage 3b: rough_stokes_phi{phi}_s{s}, d = 0.5, Pe d = 0.8 for "
-                  f"{T_STAGE3B:.0e} from stage 2's relaxation (control: stage 3's)")
-            names.append(n)
+            write_shared(od, names, n, f"stage3_rough_stokes_phi{phi}/s{s}_long", b,
+                         [{"t_sim": T_STAGE3B, "Pe": [pe_of(0.8, 0.5)]}],
+                         f"stage 3b: rough_stokes_phi{phi}_s{s}, d = 0.5, Pe d = 0.8 for "
+                         f"{T_STAGE3B:.0e} from stage 2's relaxation (control: stage 3's)")
     # stage 2's smooth-walled twin (the engine's random placement, no asperity): Phi = 0.9,
     # the same drives and control. Seed 1's placement blew up at relaxation step 11 under the
     # fast numerics before the relaxation's warm-up (docs/performance.md section 11), so seed 3
@@ -272,12 +274,9 @@ def main() -> None:
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5)
         b["t_relax"] = T_RELAX2
         n = f"stage2_smooth_stokes_phi0.9_s{s}"
-        write(od, n, f"stage2_smooth_stokes_phi0.9/s{s}",
-              {"base": b, "points": stages[2],
-               "sweep": {"layout": layout, "share_relaxation": True}},
-              f"stage 2: smooth walls, stokes, Phi = 0.9, seed {s}, d = 0.5 relaxed "
-              f"{T_RELAX2:.0e} (shared), with its Pe = 0 control")
-        names.append(n)
+        write_shared(od, names, n, f"stage2_smooth_stokes_phi0.9/s{s}", b, stages[2],
+                     f"stage 2: smooth walls, stokes, Phi = 0.9, seed {s}, d = 0.5 relaxed "
+                     f"{T_RELAX2:.0e} (shared), with its Pe = 0 control")
     # the fast numerics checked against the paper's on the main question's scene
     sc = scenes.rough_scene(0.8, 0)
     n, o = "check_paper_rough_stokes_phi0.8_s0", "check_paper_rough_stokes_phi0.8/s0"

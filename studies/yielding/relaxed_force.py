@@ -25,7 +25,7 @@ import numpy as np
 import polars as pl
 import rustdrops
 import scenes
-from analyse import phi_of
+from analyse import markdown, phi_of
 from rustdrops.sweep import SweepSpec, expand, relax_config, relax_key, worker_config
 
 HERE = Path(__file__).parent
@@ -90,9 +90,7 @@ def main() -> None:
         return
     Path(a.out).mkdir(parents=True, exist_ok=True)
     t.write_parquet(Path(a.out) / "relaxed_force.parquet")
-    with pl.Config(tbl_rows=100, tbl_cols=20, tbl_width_chars=200, float_precision=4,
-                   tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
-                   tbl_hide_column_data_types=True):
+    with markdown(width=200):
         print("## net x-force of the relaxed state against the smallest drive's G L Lx")
         print(t)
 

@@ -35,7 +35,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import polars as pl
-from analyse import Run, _key, family_of, finished_points, phi_of
+from analyse import Run, _key, family_of, finished_points, markdown, phi_of
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
@@ -135,9 +135,7 @@ def main() -> None:
     t = pl.DataFrame(r).sort("family", "seed", "Pe")
     t.write_parquet(Path(a.out) / "stage3.parquet")
     plot(curves, DOCS / "yielding_stage3.png")
-    with pl.Config(tbl_rows=100, tbl_cols=20, tbl_width_chars=250, float_precision=4,
-                   tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
-                   tbl_hide_column_data_types=True):
+    with markdown():
         print("## stage 3: mobility over windows of flow time (point - control), strain")
         print(t)
 
