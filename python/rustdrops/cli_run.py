@@ -20,7 +20,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run one scene and write DIR/trajectory.parquet and DIR/config.toml",
         description="Run one scene. Writes DIR/trajectory.parquet (one row per droplet per "
         "sample), DIR/profiles.parquet, DIR/config.toml and, if enabled, overlap.parquet, "
-        "snapshots.parquet and checkpoint.bin.\n\n" + DEFAULT_SCENE,
+        "snapshots.parquet, checkpoint.bin and final_state.bin.\n\n" + DEFAULT_SCENE,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("config", nargs="?", help="TOML file with config keys (default: the "
@@ -31,6 +31,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="run directory to write")
     p.add_argument("--resume", action="store_true",
                    help="continue from DIR/checkpoint.bin (needs checkpoint_every > 0)")
+    p.add_argument("--start-from", type=Path, default=None, metavar="STATE",
+                   help="start from a saved state instead of the config's placement: a run's "
+                   "final_state.bin, a checkpoint.bin or a sweep's _relaxed/<hash>.bin (its "
+                   "fields under this config's numerics and drive; the same droplets, box side "
+                   "and channel; then t_relax, often 0, and t_sim)")
+    p.add_argument("--keep-state", action="store_true",
+                   help="write DIR/final_state.bin at the end (to continue with --start-from)")
     p.add_argument("--threads", type=int, default=None,
                    help="engine threads (overrides the config's 'threads'; 0 = all cores)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -56,7 +63,8 @@ def _run(args: argparse.Namespace) -> int:
               f"{fluid}{cfg.dynamics}, {dts} (explicit bound {der['dt_bound']:.4g}), "
               f"boxes {w} x {h}, {cfg.n_droplets * w * h * steps:.2e} site-updates",
               file=sys.stderr)
-    table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False)
+    table = run(cfg, args.out, resume=args.resume, progress=None if not args.quiet else False,
+                start=args.start_from, keep_state=args.keep_state)
     sel = args.out / "dt_selection.json"
     if cfg.target_error is not None and sel.is_file():
         from .timestep import DtChoice, describe

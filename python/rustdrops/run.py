@@ -10,6 +10,10 @@ Layout of a run directory::
     DIR/snapshots.parquet      compact field snapshots (if snapshot_every > 0; with the
                                streamfunction psi under flow = "stokes")
     DIR/checkpoint.bin         latest checkpoint (if checkpoint_every > 0)
+    DIR/final_state.bin        the state at the end (``keep_state=True``; a checkpoint's format,
+                               to continue from with ``start=``)
+    DIR/start.json             where the run started from (``start=``): path, sha256, the
+                               state's own flow time
     DIR/dt_selection.json      the pilot that chose dt (if target_error is set)
     DIR/parts/                 parts written while the run goes on (each a valid Parquet file);
                                merged into the files above when the run ends
@@ -20,6 +24,7 @@ continues from the latest checkpoint and gives the same bytes as an uninterrupte
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -46,6 +51,8 @@ from .observers import (
 from .simulation import Simulation
 from .timestep import DtChoice, select_dt, selection_metadata
 
+#: the state at the end of a run (``run(keep_state=True)``), to continue from (``start=``)
+FINAL_STATE = "final_state.bin"
 #: the kinds the default observers write (a fresh run removes all of them)
 KINDS = ("trajectory", "profiles", "overlap", "snapshots")
 
@@ -156,6 +163,8 @@ def run(
     on_sample: Callable[[int, int], None] | None = None,
     observers: list[Observer] | None = None,
     relaxed: bytes | None = None,
+    start: bytes | str | Path | None = None,
+    keep_state: bool = False,
 ) -> pa.Table:
     """Run a scene and return its trajectory table; with ``out``, write the run directory.
 
@@ -165,9 +174,20 @@ def run(
     state of this config's relaxation made elsewhere (:func:`relaxed_state`, e.g. shared by the
     points of a sweep that differ only in Pe); a fresh run starts from it instead of relaxing,
     to the same bytes.
+
+    ``start``: a state to start from instead of the config's placement -- a run's
+    ``final_state.bin`` (``keep_state=True``), a ``checkpoint.bin`` or a sweep's
+    ``_relaxed/<hash>.bin`` (a path, or its bytes: :func:`read_state`). Its fields and box
+    positions are loaded under this config's numerics, dt and drive (the same droplets and
+    box side; anything else raises ``ConfigError``), the clocks start at zero, and the run then
+    relaxes ``t_relax`` (0: none) and samples ``t_sim``: continue a finished run, change the
+    numerics or the drive of a state. ``keep_state`` writes ``out/final_state.bin``.
     """
     cfg = config if config is not None else Config()
     outdir = Path(out) if out is not None else None
+    if start is not None and relaxed is not None:
+        raise ValueError("run: start and relaxed exclude each other (both set the initial state)")
+    start_bytes, start_info = _start_state(start)
     n_total = int(round(cfg.t_sim / cfg.sample_every)) + 1
     ckpt_stride = cfg.checkpoint_every // cfg.sample_every if cfg.checkpoint_every else 0
     obs: list[Observer] = default_observers(cfg) + list(observers or [])
@@ -194,6 +214,7 @@ def run(
     meta = metadata(cfg)
     done = 0
     part = 0
+    restored = False  # from this run's own checkpoint
     if outdir is not None:
         outdir.mkdir(parents=True, exist_ok=True)
         ck = outdir / "checkpoint.bin"
@@ -201,17 +222,27 @@ def run(
         final = outdir / "trajectory.parquet"
         if resume and final.is_file() and not parts_dir.exists() and not ck.is_file():
             return pq.read_table(final)  # finished already
+        start_file = outdir / "start.json"
         if resume and ck.is_file():
             done, part = _load_checkpoint(ck, sim, cfg)
+            restored = True
             for w in writers.values():
                 w.drop_parts_from(part)
+            if start_info is None and start_file.is_file():  # resumed without naming it again
+                start_info = json.loads(start_file.read_text())
         else:
             remove_outputs(outdir, sorted(set(KINDS) | set(kinds)))
-            ck.unlink(missing_ok=True)
-            if sel_path is not None:
-                sel_path.unlink(missing_ok=True)
+            for f in (ck, sel_path, start_file, outdir / FINAL_STATE):
+                if f is not None:
+                    f.unlink(missing_ok=True)
+            if start_info is not None:
+                start_file.write_text(json.dumps(start_info, indent=1) + "\n")
         parts_dir.mkdir(exist_ok=True)
         cfg.save(outdir / "config.toml")
+    if start_info is not None:
+        meta[b"rustdrops.start_sha256"] = str(start_info["sha256"]).encode()
+    if start_bytes is not None and not restored:
+        _load_start(sim, start_bytes, start_info or {})
 
     bar = Progress(cfg.t_relax + cfg.t_sim, "rustdrops run", progress if progress else False)
     if relaxed is not None and done == 0 and cfg.t_relax > 0 and cfg.target_error is None:
@@ -278,6 +309,8 @@ def run(
     if outdir is not None:
         shutil.rmtree(outdir / "parts", ignore_errors=True)
         if error is None:
+            if keep_state:
+                _save_checkpoint(outdir / FINAL_STATE, sim, done, part)
             (outdir / "checkpoint.bin").unlink(missing_ok=True)
             (outdir / "error.txt").unlink(missing_ok=True)
     if error is not None:
@@ -296,6 +329,67 @@ def _save_checkpoint(path: Path, sim: Simulation, done: int, part: int) -> None:
     head = json.dumps({"samples_done": done, "part": part, "t": sim.t,
                        "version": __version__}).encode()
     _atomic_write_bytes(path, len(head).to_bytes(8, "little") + head + sim.state_bytes())
+
+
+def read_state(path: str | Path) -> bytes:
+    """The engine state in a state file: a ``final_state.bin`` or ``checkpoint.bin`` (their
+    header dropped) or a bare state (a sweep's ``_relaxed/<hash>.bin``), for ``run(start=)``
+    and :meth:`Simulation.load_fields`. ``ConfigError`` (key ``start_from``) if it cannot be
+    read or holds no state."""
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as e:
+        raise ConfigError(f"start_from: cannot read {path} ({e.strerror or e})",
+                          "start_from") from None
+    return _strip_header(raw, str(path))
+
+
+def _strip_header(raw: bytes, where: str) -> bytes:
+    if raw[:4] == _STATE_MAGIC:
+        return raw
+    n = int.from_bytes(raw[:8], "little") if len(raw) >= 8 else -1
+    if 0 < n < len(raw) - 8 and raw[8 + n : 12 + n] == _STATE_MAGIC:
+        return raw[8 + n :]
+    raise ConfigError(f"start_from: {where} holds no rustdrops state (not a final_state.bin, "
+                      "checkpoint.bin or relaxed state)", "start_from")
+
+
+#: the first bytes of an engine state (the engine's checkpoint magic)
+_STATE_MAGIC = b"RDCK"
+
+
+def _start_state(start: bytes | str | Path | None) -> tuple[bytes | None, dict[str, Any] | None]:
+    if start is None:
+        return None, None
+    if isinstance(start, (bytes, bytearray)):
+        raw, where = bytes(start), None
+    else:
+        try:
+            raw = Path(start).read_bytes()
+        except OSError as e:
+            raise ConfigError(f"start_from: cannot read {start} ({e.strerror or e})",
+                              "start_from") from None
+        where = str(start)
+    state = _strip_header(raw, where or "the start state")
+    info: dict[str, Any] = {"path": where, "sha256": hashlib.sha256(state).hexdigest(),
+                            "bytes": len(state)}
+    if state is not raw and len(raw) > len(state):
+        n = int.from_bytes(raw[:8], "little")
+        try:
+            head = json.loads(raw[8 : 8 + n])
+            info["t"] = float(head["t"])  # the flow time the state had reached in its own run
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+            pass
+    return state, info
+
+
+def _load_start(sim: Simulation, state: bytes, info: dict[str, Any]) -> None:
+    try:
+        sim.load_fields(state)
+    except CheckpointError as e:
+        where = info.get("path") or "the start state"
+        raise ConfigError(f"start_from: {where} does not fit this config ({e})",
+                          "start_from") from None
 
 
 def checkpoint_header(path: Path) -> dict[str, Any] | None:

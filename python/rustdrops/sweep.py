@@ -25,6 +25,10 @@ A sweep file (TOML)::
     threads = 1                    # engine threads per point (default 1: one per Dask worker)
     share_relaxation = false       # true: points that differ only in Pe (and outputs) start
                                    # from one relaxation, made once (OUT/_relaxed/), same bytes
+    keep_final_state = false       # true: each point keeps its final_state.bin
+    start_from = "run/final_state.bin"  # optional: every point starts from this state (its
+                                   # fields, under the point's numerics and drive; then the
+                                   # point's t_relax, often 0); a path from the working directory
 
     [cluster]                   # optional: SLURM via dask_jobqueue (pip install 'rustdrops[slurm]')
     type = "slurm"
@@ -72,6 +76,9 @@ LIST_KEYS = tuple(k for k, s in SCHEMA.items() if s.kind in ("pairs", "ints"))
 CONFIG_KEYS = tuple(SCHEMA)
 OBSERVABLES = "observables.parquet"
 STATUS = "sweep_status.parquet"
+#: the keys of a sweep file's [sweep] section
+SWEEP_KEYS = ("layout", "checkpoint_every", "threads", "share_relaxation", "keep_final_state",
+              "start_from")
 
 
 # ---------------------------------------------------------------------------- the sweep file
@@ -131,12 +138,21 @@ class SweepSpec:
             if k not in ("t_eq",):
                 raise ConfigError(f"analysis.{k}: unknown key (allowed: t_eq)", k)
         for k in self.sweep:
-            if k not in ("layout", "checkpoint_every", "threads", "share_relaxation"):
-                raise ConfigError(f"sweep.{k}: unknown key (allowed: layout, checkpoint_every, "
-                                  "threads, share_relaxation)", k)
-        if not isinstance(self.sweep.get("share_relaxation", False), bool):
-            raise ConfigError("sweep.share_relaxation: must be true or false, got "
-                              f"{self.sweep['share_relaxation']!r}", "share_relaxation")
+            if k not in SWEEP_KEYS:
+                raise ConfigError(f"sweep.{k}: unknown key (allowed: {', '.join(SWEEP_KEYS)})",
+                                  k)
+        for k in ("share_relaxation", "keep_final_state"):
+            if not isinstance(self.sweep.get(k, False), bool):
+                raise ConfigError(f"sweep.{k}: must be true or false, got {self.sweep[k]!r}", k)
+        start = self.sweep.get("start_from")
+        if start is not None:
+            if not isinstance(start, str) or not start:
+                raise ConfigError(f"sweep.start_from: must be the path of a state file, got "
+                                  f"{start!r}", "start_from")
+            if self.sweep.get("share_relaxation", False):
+                raise ConfigError("sweep.start_from: cannot be combined with share_relaxation "
+                                  "(the points start from the state, not from a relaxation of "
+                                  "the placement)", "start_from")
 
     @property
     def t_eq(self) -> float | None:
@@ -352,10 +368,12 @@ def make_relaxed(cfg_dict: dict[str, Any], path: str) -> str:
 
 def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
               t_eq: float | None, reanalyse: bool = False,
-              relaxed: str | None = None) -> dict[str, Any]:
+              relaxed: str | None = None, start_from: str | None = None,
+              keep_state: bool = False) -> dict[str, Any]:
     """Run (or resume) one point and analyse it; a fresh point starts from the relaxed state
-    in the file ``relaxed`` if given (:func:`make_relaxed`). Runs on a Dask worker; never
-    raises: a failure is written to run_dir/error.txt and returned."""
+    in the file ``relaxed`` if given (:func:`make_relaxed`), or from the state file
+    ``start_from`` (``run(start=)``); ``keep_state`` keeps its final state. Runs on a Dask
+    worker; never raises: a failure is written to run_dir/error.txt and returned."""
     from .run import run
 
     d = Path(run_dir)
@@ -372,11 +390,12 @@ def run_point(cfg_dict: dict[str, Any], run_dir: str, values: dict[str, Any],
         if state == "done" and not reanalyse:
             res.update(status="skipped")
             return res
-        start = Path(relaxed).read_bytes() if relaxed else None
+        rel = Path(relaxed).read_bytes() if relaxed else None
+        kw: dict[str, Any] = {"relaxed": rel, "start": start_from, "keep_state": keep_state}
         if state == "failed":  # start it again from scratch (its partial outputs go)
-            run(cfg, d, resume=False, relaxed=start)
+            run(cfg, d, resume=False, **kw)
         elif state != "done" or not (d / "trajectory.parquet").is_file():
-            run(cfg, d, resume=True, relaxed=start)
+            run(cfg, d, resume=True, **kw)
         res.update(analyse_point(d, values, t_eq))
         (d / "error.txt").unlink(missing_ok=True)
         res["status"] = "resumed" if state == "resume" else "done"
@@ -982,6 +1001,12 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
     if not todo:
         unify_observables(out)
         return results
+    start_from = spec.sweep.get("start_from")
+    if start_from is not None:  # read (and refused) here once, not on every worker
+        from .run import read_state
+
+        read_state(start_from)
+        start_from = str(Path(start_from).resolve())
     local = not scheduler and not spec.cluster
     # longest first (by site-updates), as the dry run's packing assumes: the last point to
     # start is a short one, so the workers finish together
@@ -1006,7 +1031,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, scheduler: str | None = None,
         for k, p in enumerate(todo):
             cfg = worker_config(spec, p)
             f = client.submit(run_point, cfg.to_dict(), str(out / p.relpath), p.values,
-                              spec.t_eq, reanalyse, relax_of.get(p.relpath),
+                              spec.t_eq, reanalyse, relax_of.get(p.relpath), start_from,
+                              bool(spec.sweep.get("keep_final_state", False)),
                               key=f"point-{p.relpath}", pure=False,
                               priority=len(todo) - k)
             futs[f] = p

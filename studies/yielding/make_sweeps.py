@@ -34,6 +34,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   1.05; no packing_fraction label, which the engine caps at 0.91);
 * stage3_rough_stokes_phi<Phi>_s<seed>.toml: stage 2's Pe d = 0.05, 0.2 and control run to
   t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
+* stage3c_rough_stokes_phi0.9_s<1,2>.toml: stage 3's Pe d = 0.2, then its control, on the other
+  two placements (the same --out as stage 3);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -236,6 +238,19 @@ def main() -> None:
                         "stage 2's relaxation")
                 write_shared(od, names, n, o, b, pts,
                              f"stage {stage}: rough_stokes_phi{phi}_s{s}{what}")
+    # stage 3c: stage 3's Pe d = 0.2 (where placement 0 arrested) and its control on the other
+    # placements of Phi = 0.9, the drive first (a stable sort by cost keeps the file's order):
+    # the arrest is read from the driven point's own V_par, the control then pairs it and
+    # stage 3b's Pe d = 0.8 of the same placement. The same --out as stage 3
+    for s in SEEDS[1:]:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b["t_relax"] = T_RELAX2
+        write_shared(od, names, f"stage3c_rough_stokes_phi0.9_s{s}",
+                     f"stage3_rough_stokes_phi0.9/s{s}", b,
+                     [{"t_sim": T_STAGE3, "Pe": [pe_of(0.2, 0.5), 0.0]}],
+                     f"stage 3c: rough_stokes_phi0.9_s{s}, d = 0.5, Pe d = 0.2 then its "
+                     f"control for {T_STAGE3:.0e} from stage 2's relaxation")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour

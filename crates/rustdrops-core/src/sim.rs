@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::fields::{self, HRows};
 use crate::flow::{FlowProvider, FlowView, Imposed};
 use crate::integrate::{self, Coeffs};
-use crate::params::{Params, PHI0};
+use crate::params::{Params, Value, PHI0};
 use crate::rng::Rng;
 use crate::subdomain::{Geom, Moments, Subdomain};
 use crate::team::{wait_for, Layout, Queue, Slot};
@@ -1213,13 +1213,35 @@ impl Simulation {
         if n != self.n() || w != geo.w || h != geo.h {
             return Err(bad("droplet count or subdomain size differs"));
         }
+        if !check {
+            // other numerics are welcome, another channel is not: the boxes' origins and the
+            // fields' periodic images are positions in this one
+            let theirs = hdr.param("L").zip(hdr.param("Lx"));
+            let ours = (self.params.l, self.params.lx);
+            if let Some((Value::Int(l), Value::Int(lx))) = theirs {
+                if (*l, *lx) != (ours.0 as i64, ours.1 as i64) {
+                    return Err(bad(&format!(
+                        "channel differs: L = {l}, Lx = {lx} in the state, L = {}, Lx = {} here",
+                        ours.0, ours.1
+                    )));
+                }
+            }
+        }
         let step = hdr.run_field("step")?;
         let relax = hdr.run_field("relax_steps")?;
         let mut boxes = self.boxes.clone();
-        for b in boxes.iter_mut() {
+        for (i, b) in boxes.iter_mut().enumerate() {
             b.ox = u64_of(take(8)?) as i64;
             b.oy = u64_of(take(8)?) as i64;
-            b.frozen = take(1)?[0] != 0;
+            let frozen = take(1)?[0] != 0;
+            if !check && frozen != b.frozen {
+                return Err(bad(&format!(
+                    "droplet {i} is {} in the state and {} here (frozen)",
+                    if frozen { "frozen" } else { "mobile" },
+                    if b.frozen { "frozen" } else { "mobile" }
+                )));
+            }
+            b.frozen = frozen;
             let raw = take(8 * w * h)?;
             let vals: Vec<f64> = raw
                 .chunks_exact(8)

@@ -95,6 +95,40 @@ fn restore_refuses_foreign_or_broken_checkpoints() {
     ));
 }
 
+/// `load_fields` takes a state made under other numerics or another drive, but not one of another
+/// channel or with other droplets frozen: those would be silently wrong positions and walls.
+#[test]
+fn load_fields_refuses_another_channel_or_frozen_set() {
+    let init = |frozen: Vec<usize>| InitSpec {
+        centers: vec![(16.0, 12.0), (40.0, 30.0), (20.0, 36.0)],
+        packing_fraction: 0.0,
+        seed: 0,
+        frozen,
+    };
+    let p = Params::table_s1(48);
+    let mut a = Simulation::new(p.clone(), &init(vec![0]), 1).unwrap();
+    a.relax(20.0).unwrap();
+    let state = a.to_bytes();
+    let mut q = p.clone();
+    q.pe = 7.0;
+    q.dt = 0.5 * p.dt;
+    let mut ok = Simulation::new(q, &init(vec![0]), 1).unwrap();
+    ok.load_fields(&state).unwrap();
+    assert_eq!(masses(&ok), masses(&a));
+    let mut wider = p.clone();
+    wider.lx = 64;
+    let mut b = Simulation::new(wider, &init(vec![0]), 1).unwrap();
+    match b.load_fields(&state) {
+        Err(Error::Checkpoint(m)) => assert!(m.contains("channel differs"), "{m}"),
+        other => panic!("another channel loaded: {other:?}"),
+    }
+    let mut c = Simulation::new(p, &init(vec![]), 1).unwrap();
+    match c.load_fields(&state) {
+        Err(Error::Checkpoint(m)) => assert!(m.contains("droplet 0 is frozen"), "{m}"),
+        other => panic!("another frozen set loaded: {other:?}"),
+    }
+}
+
 /// The multi-threaded step (worker team, `team.rs`) stops at the same step with the same error
 /// as one thread, and gives the same bytes with more threads than droplets.
 #[test]
