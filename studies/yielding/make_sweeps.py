@@ -36,6 +36,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   t_sim = 4e6 from stage 2's relaxed states (stage3.sh copies them; not relaxed again);
 * stage3c_rough_stokes_phi0.9_s<1,2>.toml: stage 3's Pe d = 0.2, then its control, on the other
   two placements (the same --out as stage 3);
+* stage3d_pinning_phi0.9_s<1,2>.toml: stage 3c's Pe d = 0.2 state kept at t = 3.6e6
+  (keep_checkpoints.sh) continued 2e5 under the fast and the paper's numerics ([sweep]
+  start_from);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -76,6 +79,7 @@ T_CONTROL = 800000
 T_RELAX2 = 500000  # stage 2's shared relaxation
 T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
 T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
+T_PIN = 200000  # stage 3d: an arrested state continued under other numerics
 T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
 
 
@@ -251,6 +255,24 @@ def main() -> None:
                      [{"t_sim": T_STAGE3, "Pe": [pe_of(0.2, 0.5), 0.0]}],
                      f"stage 3c: rough_stokes_phi0.9_s{s}, d = 0.5, Pe d = 0.2 then its "
                      f"control for {T_STAGE3:.0e} from stage 2's relaxation")
+    # stage 3d: is stage 3c's arrest the lattice's? The state kept near the end of each Pe d = 0.2
+    # run (keep_checkpoints.sh: its last checkpoint, t = 3.6e6) continued at the same drive for
+    # T_PIN under the fast numerics (the twin: clocks restart and the fluid is re-solved, as for
+    # the other) and under the paper's (Table S1 dt, 5-point Laplacian): a pinning by the
+    # numerics would not survive the change of stencil and dt
+    for s in SEEDS[1:]:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5, Pe=pe_of(0.2, 0.5),
+                 **scenes.rough_scene(0.9, s))
+        b.update(t_relax=0, t_sim=T_PIN)
+        n = f"stage3d_pinning_phi0.9_s{s}"
+        write(od, n, f"stage3d_pinning_phi0.9/s{s}",
+              {"base": b, "grid": {"numerics": ["fast", "paper"]},
+               "sweep": {"layout": ["numerics"], "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/stage3_phi0.9_s{s}_Pe"
+                                       f"{pe_of(0.2, 0.5)}.bin"}},
+              f"stage 3d: the Pe d = 0.2 state of rough_stokes_phi0.9_s{s} at t = 3.6e6 continued "
+              f"{T_PIN:.0e} under the fast and the paper's numerics")
+        names.append(n)
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour

@@ -40,22 +40,27 @@ from analyse import Run, _key, family_of, finished_points, markdown, phi_of
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
 BLOCK = 2e5
+STUCK = 2.5e-3  # the paper's stuck threshold of <V_par>
 
 
 def _e(x: float) -> str:
     return f"{x:.2g}".replace("e+0", "e").replace("e+", "e")
 
 
-def pairs(root: Path) -> list[tuple[str, Run, Run]]:
+def pairs(root: Path) -> list[tuple[str, Run, Run | None]]:
+    """Every finished stage-3 point with its Pe = 0 control, or None while the control has not
+    finished (then its numbers are the point's own, uncorrected: ``paired`` false)."""
     runs = [(family_of(d, root), Run(d)) for d in finished_points(root)
             if family_of(d, root).startswith("stage3_")]
     ctrl = {(f, _key(r.cfg)): r for f, r in runs if r.cfg.Pe == 0.0}
-    return [(f, r, ctrl[(f, _key(r.cfg))]) for f, r in runs
-            if r.cfg.Pe > 0 and (f, _key(r.cfg)) in ctrl]
+    return [(f, r, ctrl.get((f, _key(r.cfg)))) for f, r in runs if r.cfg.Pe > 0]
 
 
-def drive_velocity(r: Run, c: Run) -> tuple[np.ndarray, np.ndarray]:
-    """(t, V_par - V_ctrl) on the point's sample times (the control sampled alike)."""
+def drive_velocity(r: Run, c: Run | None) -> tuple[np.ndarray, np.ndarray]:
+    """(t, V_par - V_ctrl) on the point's sample times (the control sampled alike; without a
+    control, V_par itself)."""
+    if c is None:
+        return r.t, r.vpar
     n = min(r.t.size, c.t.size)
     assert np.array_equal(r.t[:n], c.t[:n]), "point and control sampled at other times"
     return r.t[:n], r.vpar[:n] - c.vpar[:n]
@@ -94,14 +99,41 @@ def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tupl
              "last": f"{_e(0.625 * T)}-{_e(T)}", "mob_last": mob(0.625 * T, T)}
         last, before = w["mob_last"], w["mob_mid"]
         out.append(dict(family=fam, Phi=phi_of(fam, cfg), d=cfg.d, Pe=pe, Pe_d=pe * cfg.d,
-                        seed=cfg.seed, mob_stage2=s2, **w, mob_err=err,
-                        V_par_end=r.v_mean(cfg.t_sim - BLOCK, cfg.t_sim),
-                        V_ctrl_end=c.v_mean(cfg.t_sim - BLOCK, cfg.t_sim),
+                        seed=cfg.seed, t_sim=cfg.t_sim, paired=c is not None, mob_stage2=s2,
+                        **w, mob_err=err, V_par_end=r.v_mean(cfg.t_sim - BLOCK, cfg.t_sim),
+                        V_ctrl_end=(c.v_mean(cfg.t_sim - BLOCK, cfg.t_sim) if c is not None
+                                    else float("nan")),
+                        gamma2_h2=r.gamma2([(cfg.t_sim / 2, cfg.t_sim)])[0],
                         strain_at_2e5=float(np.interp(2e5, t, strain)),
                         strain_end=float(strain[-1]),
                         flat=bool(abs(last - before) <= 2 * err)))
-        curves.append((f"{fam} Pe d = {pe * cfg.d:g}", mid, blocks, t, strain))
+        own = "" if c is not None else ", own V_par (no control yet)"
+        curves.append((f"{fam} s{cfg.seed} Pe d = {pe * cfg.d:g}{own}", mid, blocks, t, strain))
     return out, curves
+
+
+def pinning(root: Path, t_start: float = 3.6e6) -> list[dict]:
+    """Stage 3d: each arrested state continued under the fast and the paper's numerics
+    (runs/stage3d_pinning_*/), against the original run over the same stretch of flow time
+    (its [t_start, t_start + T]); V_par's halves, gamma2, and the paper's stuck test."""
+    orig = {(r.cfg.seed, r.cfg.Pe): r for d in finished_points(root)
+            if family_of(d, root).startswith("stage3_") for r in [Run(d)]}
+    out = []
+    for d in finished_points(root):
+        fam = family_of(d, root)
+        if not fam.startswith("stage3d_pinning"):
+            continue
+        r = Run(d)
+        cfg, T = r.cfg, r.cfg.t_sim
+        o = orig.get((cfg.seed, cfg.Pe))
+        out.append(dict(family=fam, seed=cfg.seed, Pe_d=cfg.Pe * cfg.d, numerics=cfg.numerics,
+                        dt=cfg.dt_, laplacian=cfg.laplacian_, t_sim=T,
+                        V_par=r.v_mean(0, T), V_par_h1=r.v_mean(0, T / 2),
+                        V_par_h2=r.v_mean(T / 2, T), gamma2=r.gamma2([(0, T)])[0],
+                        V_par_original=(o.v_mean(t_start, t_start + T) if o is not None
+                                        else float("nan")),
+                        stuck=bool(r.v_mean(0, T) < STUCK)))
+    return out
 
 
 def plot(curves: list[tuple], path: Path) -> None:
@@ -135,9 +167,16 @@ def main() -> None:
     t = pl.DataFrame(r).sort("family", "seed", "Pe")
     t.write_parquet(Path(a.out) / "stage3.parquet")
     plot(curves, DOCS / "yielding_stage3.png")
+    pin = pinning(Path(a.runs))
     with markdown():
         print("## stage 3: mobility over windows of flow time (point - control), strain")
+        print("(paired = false: no finished control yet, the point's own V_par and strain)")
         print(t)
+        if pin:
+            pt = pl.DataFrame(pin).sort("seed", "numerics")
+            pt.write_parquet(Path(a.out) / "stage3d_pinning.parquet")
+            print("\n## stage 3d: the arrested states continued under other numerics")
+            print(pt)
 
 
 if __name__ == "__main__":
