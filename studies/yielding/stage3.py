@@ -21,7 +21,10 @@ sweep, the same relaxed state, analyse.py's pairing):
   block (against the paper's stuck threshold 2.5e-3);
 * ``flat``: the last window's mobility within 2 ``mob_err`` of the one before it.
 
-The figure: the block mobility against flow time, and the strain, per point.
+The figure: the block mobility against flow time, and the strain, per point; and
+docs/figures/yielding_stage3_profiles.png (``arrest_profiles``): the fluid's and droplets'
+u_x(y) early and late in the 4e6 runs. Stage 3d (``pinning``): the arrested states continued
+under the fast and the paper's numerics (results/stage3d_pinning.parquet).
 """
 
 from __future__ import annotations
@@ -136,6 +139,58 @@ def pinning(root: Path, t_start: float = 3.6e6) -> list[dict]:
     return out
 
 
+#: windows of the profiles, fractions of t_sim: while the drive strains the packing, and the end
+PROFILE_WINDOWS = {"early": (0.05, 0.3), "late": (0.75, 1.0)}
+
+
+def arrest_profiles(root: Path) -> list[dict]:
+    """Item 3 on the long runs: the fluid's and the droplets' drive-driven u_x(y) (point minus
+    control, or the point's own while the control has not finished) in units of the empty
+    channel's centreline speed Pe V, early and late in each 4e6 run, with figures.py's plug
+    width; ``u_drop_bulk`` / ``u_fluid_bulk``: the mean over the channel's central half."""
+    from figures import _window_profiles, plug_width
+
+    out = []
+    for fam, r, c in pairs(root):
+        cfg = r.cfg
+        if cfg.t_sim < 4e6:
+            continue
+        v0 = r.v_unit * cfg.Pe
+        for name, (a, b) in PROFILE_WINDOWS.items():
+            lo, hi = a * cfg.t_sim, b * cfg.t_sim
+            y, uf, ud = _window_profiles(r.dir, lo, hi)
+            if c is not None:
+                _, cf, cd = _window_profiles(c.dir, lo, hi)
+                uf, ud = uf - cf, ud - cd
+            uf, ud = uf / v0, ud / v0
+            bulk = np.abs(y - cfg.L / 2) < cfg.L / 4
+            out.append(dict(family=fam, seed=cfg.seed, Pe_d=cfg.Pe * cfg.d, paired=c is not None,
+                            window=name, t_lo=lo, t_hi=hi,
+                            u_fluid_bulk=float(np.mean(uf[bulk])),
+                            u_drop_bulk=float(np.nanmean(ud[bulk])),
+                            plug_width_rel=plug_width(y, uf) / cfg.L,
+                            y=y.tolist(), u_fluid=uf.tolist(), u_droplets=ud.tolist()))
+    return out
+
+
+def plot_profiles(prof: list[dict], path: Path) -> None:
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for k, p in enumerate(prof):
+        col = f"C{k}"
+        lab = (f"s{p['seed']} Pe d = {p['Pe_d']:g}, t in [{_e(p['t_lo'])}, {_e(p['t_hi'])}]"
+               + ("" if p["paired"] else " (own)"))
+        ax.plot(p["y"], p["u_fluid"], color=col, label=lab)
+        ax.plot(p["y"], p["u_droplets"], "--", color=col)
+    yy = np.linspace(0, 128, 100)
+    ax.plot(yy, 4 * yy * (128 - yy) / 128**2, ":", color="gray", label="empty channel")
+    ax.set(xlabel="y", ylabel="drive-driven u_x / (Pe V)")
+    ax.legend(fontsize=7)
+    ax.set_title("stage 3, rough walls, Phi = 0.9: solid fluid, dashed droplets", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def plot(curves: list[tuple], path: Path) -> None:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     for label, mid, blocks, t, strain in curves:
@@ -168,10 +223,17 @@ def main() -> None:
     t.write_parquet(Path(a.out) / "stage3.parquet")
     plot(curves, DOCS / "yielding_stage3.png")
     pin = pinning(Path(a.runs))
+    prof = arrest_profiles(Path(a.runs))
+    if prof:
+        plot_profiles(prof, DOCS / "yielding_stage3_profiles.png")
+        pl.DataFrame(prof).write_parquet(Path(a.out) / "stage3_profiles.parquet")
     with markdown():
         print("## stage 3: mobility over windows of flow time (point - control), strain")
         print("(paired = false: no finished control yet, the point's own V_par and strain)")
         print(t)
+        if prof:
+            print("\n## stage 3: profiles early and late in the 4e6 runs (item 3)")
+            print(pl.DataFrame(prof).drop("y", "u_fluid", "u_droplets"))
         if pin:
             pt = pl.DataFrame(pin).sort("seed", "numerics")
             pt.write_parquet(Path(a.out) / "stage3d_pinning.parquet")
