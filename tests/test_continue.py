@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+import rustdrops
 from rustdrops import Config, ConfigError
 from rustdrops.cli import main as cli
 from rustdrops.sweep import SweepSpec, run_sweep
@@ -112,6 +113,7 @@ def test_a_state_that_does_not_fit_is_refused_by_name(tmp_path: Path) -> None:
         assert "\n" not in str(e.value)
     with pytest.raises(ConfigError, match="holds no rustdrops state"):
         read_state(tmp_path / "not_a_state.toml")
+    assert rustdrops.read_state is read_state
 
 
 def test_cli_start_from_and_keep_state(tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -24,7 +24,7 @@ from .errors import (  # noqa: E402
     RustdropsError,
     SimulationError,
 )
-from .run import run  # noqa: E402
+from .run import read_state, run  # noqa: E402
 from .simulation import Simulation  # noqa: E402
 
 __all__ = [
@@ -37,5 +37,6 @@ __all__ = [
     "Simulation",
     "SimulationError",
     "__version__",
+    "read_state",
     "run",
 ]

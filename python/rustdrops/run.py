@@ -336,12 +336,15 @@ def read_state(path: str | Path) -> bytes:
     header dropped) or a bare state (a sweep's ``_relaxed/<hash>.bin``), for ``run(start=)``
     and :meth:`Simulation.load_fields`. ``ConfigError`` (key ``start_from``) if it cannot be
     read or holds no state."""
+    return _strip_header(_read_raw(path), str(path))
+
+
+def _read_raw(path: str | Path) -> bytes:
     try:
-        raw = Path(path).read_bytes()
+        return Path(path).read_bytes()
     except OSError as e:
         raise ConfigError(f"start_from: cannot read {path} ({e.strerror or e})",
                           "start_from") from None
-    return _strip_header(raw, str(path))
 
 
 def _strip_header(raw: bytes, where: str) -> bytes:
@@ -364,12 +367,7 @@ def _start_state(start: bytes | str | Path | None) -> tuple[bytes | None, dict[s
     if isinstance(start, (bytes, bytearray)):
         raw, where = bytes(start), None
     else:
-        try:
-            raw = Path(start).read_bytes()
-        except OSError as e:
-            raise ConfigError(f"start_from: cannot read {start} ({e.strerror or e})",
-                              "start_from") from None
-        where = str(start)
+        raw, where = _read_raw(start), str(start)
     state = _strip_header(raw, where or "the start state")
     info: dict[str, Any] = {"path": where, "sha256": hashlib.sha256(state).hexdigest(),
                             "bytes": len(state)}
