@@ -127,9 +127,11 @@ def write(outdir: Path, name: str, out: str, data: dict, note: str) -> None:
 
 def write_shared(outdir: Path, names: list[str], name: str, out: str, b: dict,
                  pts: list[dict], note: str) -> None:
-    """A stage file: its points share one relaxation (``[sweep] share_relaxation``)."""
+    """A stage file: its points share one relaxation (``[sweep] share_relaxation``) and keep
+    their final states (``keep_final_state``: a finished point can be continued, run(start=))."""
     write(outdir, name, out, {"base": b, "points": pts,
-                              "sweep": {"layout": LAYOUT, "share_relaxation": True}}, note)
+                              "sweep": {"layout": LAYOUT, "share_relaxation": True,
+                                        "keep_final_state": True}}, note)
     names.append(name)
 
 
