@@ -53,8 +53,9 @@ def test_stokes_velocity_is_divergence_free_and_driven_at_the_set_centreline_spe
 
 
 def _numpy_forces(s: rustdrops.Simulation) -> tuple[np.ndarray, np.ndarray]:
-    """f = -sum over the mobile droplets of phi_i grad mu_i at the sites, each droplet's own
-    terms' net x-force taken out, the mean not removed: the engine's force, in NumPy."""
+    """f = -sum over the mobile droplets of phi_i grad mu_i at the sites, each droplet's net
+    x-force set to its overlap's pairwise form -eps sum phi_i^2 d_x (h - phi_i^2), the mean not
+    removed: the engine's force, in NumPy."""
     cfg = s.config
     phi = s.fields()                       # (N, L, Lx), the state the next solve sees
     h = (phi**2).sum(axis=0)
@@ -69,20 +70,20 @@ def _numpy_forces(s: rustdrops.Simulation) -> tuple[np.ndarray, np.ndarray]:
         mu = (cfg.alpha * p * (p * p - 3 * p + 2) - cfg.kappa * lap
               + 2 * cfg.eps * p * (h - p * p))
         mpad = np.pad(mu, ((1, 1), (0, 0)), mode="edge")
-        fx -= p * 0.5 * (np.roll(mu, -1, 1) - np.roll(mu, 1, 1))
+        f_i = -p * 0.5 * (np.roll(mu, -1, 1) - np.roll(mu, 1, 1))
         fy -= p * 0.5 * (mpad[2:] - mpad[:-2])
-        # the droplet's own terms' net x-force (zero in the continuum, a lattice error here) is
-        # taken out in proportion to its field
-        own = cfg.alpha * p * (p * p - 3 * p + 2) - cfg.kappa * lap
-        f_own = -(p * 0.5 * (np.roll(own, -1, 1) - np.roll(own, 1, 1))).sum()
-        fx -= f_own * p / p.sum()
+        # its net x-force is set, in proportion to its field, to the overlap's in the form whose
+        # pairs cancel exactly (its own terms' is zero in the continuum: a lattice error)
+        g = h - p * p
+        target = -cfg.eps * (p * p * 0.5 * (np.roll(g, -1, 1) - np.roll(g, 1, 1))).sum()
+        fx += f_i - (f_i.sum() - target) * p / p.sum()
     return fx, fy
 
 
 def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
     """The engine's flow of the state now is the solver's answer for f = -sum phi grad mu
-    computed here in NumPy from the same state (each droplet's own net x-force and the domain
-    mean removed), averaged to the faces."""
+    computed here in NumPy from the same state (each droplet's net x-force set to its overlap's
+    pairwise form, the domain mean removed), averaged to the faces."""
     s = _sim(Pe=4.0)
     cfg = s.config
     fx, fy = _numpy_forces(s)
@@ -95,6 +96,42 @@ def test_engine_flow_equals_an_independent_solve_of_its_forces() -> None:
     # the subdomain fields differ from the global ones only where a box edge cuts vapour
     assert np.abs(ux - rx).max() < 1e-5 * scale   # measured 8e-7
     assert np.abs(uy - ry).max() < 1e-5 * scale
+
+
+def _pair_force_x(phi: np.ndarray, i: int, eps: float) -> float:
+    """Droplet i's overlap x-force on the global grid, -eps sum phi_i^2 d_x (h - phi_i^2)."""
+    g = (phi**2).sum(axis=0) - phi[i] ** 2
+    return float(-eps * (phi[i] ** 2 * 0.5 * (np.roll(g, -1, 1) - np.roll(g, 1, 1))).sum())
+
+
+def test_a_packing_of_mobile_droplets_exerts_no_net_x_force_on_the_fluid() -> None:
+    """Newton's third law on the lattice: the droplets' overlap forces cancel pair by pair, so a
+    dense packing with every droplet mobile pushes the fluid with no net x-force (the walls are
+    flat in x). The site force -phi grad mu alone does not: summed over the same droplets here
+    it leaves a net F_x of order the pair forces' lattice error."""
+    s = _sim(L=64, packing_fraction=0.85, t_relax=200, Pe=0.0, mean_force="keep")
+    phi = s.fields()
+    cfg = s.config
+    naive = 0.0
+    for p in phi:
+        mu_ov = 2 * cfg.eps * p * ((phi**2).sum(axis=0) - p * p)
+        naive -= (p * 0.5 * (np.roll(mu_ov, -1, 1) - np.roll(mu_ov, 1, 1))).sum()
+    scale = sum(abs(_pair_force_x(phi, i, cfg.eps)) for i in range(len(phi)))
+    fx, _ = s.net_force()
+    assert abs(fx) < 1e-12 * scale, (fx, scale)
+    assert abs(naive) > 1e-4 * scale, (naive, scale)   # the form the engine used before
+
+
+def test_the_push_on_a_frozen_droplet_is_its_pair_force() -> None:
+    """A droplet pressed on a frozen one: the fluid takes the frozen droplet's reaction, minus
+    its pair force, to rounding (and a lone mobile droplet far away adds nothing)."""
+    s = _sim(L=64, centers=[[30.0, 32.0], [43.3, 33.1], [20.0, 10.0]],
+             frozen=[0], t_relax=50, Pe=0.0)
+    phi = s.fields()
+    fx, _ = s.net_force()
+    push = -_pair_force_x(phi, 0, s.config.eps)
+    assert abs(push) > 1.0
+    assert fx == pytest.approx(push, rel=1e-12)
 
 
 @pytest.mark.parametrize("flow_every", [1, 3])

@@ -456,8 +456,8 @@ impl Stokes {
     }
 
     /// The site forces -phi grad mu of box `b` into its own buffer `b.force` (w x h of f_x,
-    /// then w x h of f_y, box-interior order), its own net x-force removed
-    /// ([`Stokes::remove_self_force_x`]); its mu stays in `b.mu` (ghosts filled), marked as the
+    /// then w x h of f_y, box-interior order), its net x-force set to its overlap's pairwise form
+    /// ([`Stokes::set_net_force_x`]); its mu stays in `b.mu` (ghosts filled), marked as the
     /// step's own with `keep_mu`. Reads only `self`'s constants: the boxes of one step run in
     /// parallel (the `FlowBoxes` phase), and the serial solve adds their buffers in droplet
     /// order, so the sum does not depend on the thread count.
@@ -490,51 +490,64 @@ impl Stokes {
                 fy[k] = -pc[k] * 0.5 * (q.d[k] - q.u[k]);
             }
         }
-        self.remove_self_force_x(b, geo);
+        self.set_net_force_x(b, geo, h);
         b.force_fresh = keep_mu;
     }
 
-    /// Remove the droplet's own net x-force from `b.force`, spread in proportion to its field.
-    /// The force of its bulk and gradient terms alone, -phi d_x (f'(phi) - kappa lap phi),
-    /// integrates to zero in the continuum (x is a symmetry of a droplet's own free energy; not
-    /// y, where the walls are); on the lattice a droplet carried by the flow keeps a net F_x of
-    /// about -0.044 U/M (the advection's truncation error, balanced by diffusion), which would
-    /// pull it back and push the fluid forward (docs/hydrodynamics.md, "Known limits"). The
-    /// overlap forces between droplets are kept: they are the stress a packing carries.
-    fn remove_self_force_x(&self, b: &mut Subdomain, geo: &Geom) {
-        use crate::stencil::Rows;
-        use crate::subdomain::{fill_ghosts, PAD};
-        let (w, hh, s) = (geo.w, geo.h, geo.stride());
-        // mu of the droplet's own terms: b.mu itself where no other box reaches; else in
-        // `b.next`, free until the step writes it
-        if !b.alone {
-            let t = &self.terms;
-            for r in 0..hh {
-                let o = (r + PAD) * s + PAD;
-                let v = Rows::new(&b.phi, s, w, r);
-                let out = &mut b.next[o..][..w];
-                if self.nine {
-                    crate::terms::mu_row::<true, false>(out, &v, &[], t);
-                } else {
-                    crate::terms::mu_row::<false, false>(out, &v, &[], t);
-                }
-            }
-            fill_ghosts(&mut b.next, geo, geo.x_edge(), geo.y_edges(b.oy));
-        }
-        let own: &[f64] = if b.alone { &b.mu } else { &b.next };
-        let (mut f, mut m) = (0.0, 0.0);
+    /// Set the droplet's net x-force in `b.force` to that of its overlap with the others in
+    /// the form that cancels pair by pair, F_i = -eps sum phi_i^2 d_x (h - phi_i^2) (central
+    /// differences on the channel, phi_i = 0 outside its box), the difference spread in
+    /// proportion to its field. Both parts of the site force -phi d_x mu miss it on the lattice:
+    /// * its own terms, -phi d_x (f'(phi) - kappa lap phi), integrate to zero in the continuum (x
+    ///   is a symmetry of a droplet's own free energy; not y, where the walls are); on the
+    ///   lattice a droplet carried by the flow keeps a net F_x of about -0.044 U/M (the
+    ///   advection's truncation error, balanced by diffusion), which would pull it back and push
+    ///   the fluid forward (docs/hydrodynamics.md, "Known limits");
+    /// * the overlap's, -phi_i d_x (2 eps phi_i (h - phi_i^2)), equals F_i in the continuum, and
+    ///   the F_i of a pair are opposite (sum_sites a D b = -sum_sites b D a for central D on a
+    ///   periodic row), but -phi D(phi g) is not phi^2 D g on the lattice: a dense packing's
+    ///   droplets summed to a net F_x of 1-1.4x the drive at Pe d = 0.2 with every droplet
+    ///   mobile, where it must be zero (docs/yielding.md, section 8.3), which a channel
+    ///   with frozen droplets (mean kept) took for the push of the obstacles.
+    ///
+    /// Alone (no other box covers it), F_i = 0: its own net x-force is removed.
+    fn set_net_force_x(&self, b: &mut Subdomain, geo: &Geom, h: &HRows) {
+        use crate::subdomain::PAD;
+        let (w, hh, s, lx) = (geo.w, geo.h, geo.stride(), geo.lx);
+        let x0 = b.gx0(geo);
+        let (mut cur, mut m, mut pair) = (0.0, 0.0, 0.0);
         for r in 0..hh {
-            let q = Rows::new(own, s, w, r);
             let pc = &b.phi[(r + PAD) * s + PAD..][..w];
+            let fx = &b.force[r * w..][..w];
             for k in 0..w {
-                f -= pc[k] * 0.5 * (q.r[k] - q.l[k]);
+                cur += fx[k];
                 m += pc[k];
+            }
+            if b.alone {
+                continue;
+            }
+            let hrow = h.row(b.oy as usize + r);
+            // h - phi_i^2 at the box column k (k = -1 and w: the columns beside the box, or
+            // the box's own where it wraps the whole channel)
+            let others = |k: isize| -> f64 {
+                let g = (x0 as isize + k).rem_euclid(lx as isize) as usize;
+                let kb = (g + lx - x0) % lx;
+                if kb < w {
+                    hrow[g] - pc[kb] * pc[kb]
+                } else {
+                    hrow[g]
+                }
+            };
+            for k in 0..w {
+                let ki = k as isize;
+                pair += pc[k] * pc[k] * 0.5 * (others(ki + 1) - others(ki - 1));
             }
         }
         if m <= 0.0 {
             return;
         }
-        let c = f / m;
+        let target = -0.5 * self.terms.eps2 * pair; // eps2 = 2 eps
+        let c = (cur - target) / m;
         for r in 0..hh {
             let pc = &b.phi[(r + PAD) * s + PAD..][..w];
             let fx = &mut b.force[r * w..][..w];

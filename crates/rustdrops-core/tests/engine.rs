@@ -95,6 +95,32 @@ fn restore_refuses_foreign_or_broken_checkpoints() {
     ));
 }
 
+/// The droplets' overlap forces cancel pair by pair: a dense packing with every droplet mobile
+/// pushes the fluid with no net x-force, at every time and under both Laplacians (the walls
+/// are flat in x; the engine's site force alone left 1e-3 of the pair forces' sum).
+#[test]
+fn a_mobile_packing_exerts_no_net_x_force_on_the_fluid() {
+    for nine in [false, true] {
+        let mut p = stokes(Params::table_s1(64), 50.0);
+        p.mean_force = rustdrops_core::params::MeanForce::Keep;
+        if nine {
+            p.laplacian = rustdrops_core::params::Stencil::Nine;
+        }
+        let init = InitSpec {
+            centers: vec![],
+            packing_fraction: 0.85,
+            seed: 3,
+            frozen: vec![],
+        };
+        let mut s = Simulation::new(p, &init, 1).unwrap();
+        for _ in 0..3 {
+            s.relax(40.0).unwrap();
+            let (fx, fy) = s.net_force_now().unwrap().unwrap();
+            assert!(fx.abs() < 1e-12, "net F_x = {fx} (F_y = {fy})");
+        }
+    }
+}
+
 /// `load_fields` takes a state made under other numerics or another drive, but not one of another
 /// channel or with other droplets frozen: those would be silently wrong positions and walls.
 #[test]
