@@ -39,6 +39,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage3d_pinning_phi0.9_s<1,2>.toml: stage 3c's Pe d = 0.2 state kept at t = 3.6e6
   (keep_checkpoints.sh) continued 2e5 under the fast and the paper's numerics ([sweep]
   start_from);
+* stage4_rough_stokes_phi0.9_s<seed>.toml: stage 3 again with the engine whose droplet forces
+  conserve momentum (docs/yielding.md, section 8.3): relaxed afresh, Pe d = 0.2, control, 0.8;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -275,6 +277,21 @@ def main() -> None:
               f"stage 3d: the Pe d = 0.2 state of rough_stokes_phi0.9_s{s} at t = 3.6e6 continued "
               f"{T_PIN:.0e} under the fast and the paper's numerics")
         names.append(n)
+    # stage 4 (docs/yielding.md, section 8.3): the rough-walled runs so far carried a lattice error
+    # of the droplets' forces (a spurious net force on the fluid of the order of the small
+    # drives), fixed in the engine; stage 3's question again with the fixed engine, in new --out
+    # directories (the old runs have the same configs and would be taken as finished): each
+    # placement of Phi = 0.9 relaxed T_RELAX2 afresh (shared), then Pe d = 0.2, its control and
+    # Pe d = 0.8 to T_STAGE3 (in this order), final states kept
+    for s in SEEDS:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b["t_relax"] = T_RELAX2
+        write_shared(od, names, f"stage4_rough_stokes_phi0.9_s{s}",
+                     f"stage4_rough_stokes_phi0.9/s{s}", b,
+                     [{"t_sim": T_STAGE3, "Pe": [pe_of(0.2, 0.5), 0.0, pe_of(0.8, 0.5)]}],
+                     f"stage 4: rough_stokes_phi0.9_s{s} with the fixed engine, d = 0.5 relaxed "
+                     f"{T_RELAX2:.0e} (shared), Pe d = 0.2, the control and 0.8 for {T_STAGE3:.0e}")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour
