@@ -259,11 +259,12 @@ def main() -> None:
                      [{"t_sim": T_STAGE3, "Pe": [pe_of(0.2, 0.5), 0.0]}],
                      f"stage 3c: rough_stokes_phi0.9_s{s}, d = 0.5, Pe d = 0.2 then its "
                      f"control for {T_STAGE3:.0e} from stage 2's relaxation")
-    # stage 3d: is stage 3c's arrest the lattice's? The state kept near the end of each Pe d = 0.2
-    # run (keep_checkpoints.sh: its last checkpoint, t = 3.6e6) continued at the same drive for
-    # T_PIN under the fast numerics (the twin: clocks restart and the fluid is re-solved, as for
-    # the other) and under the paper's (Table S1 dt, 5-point Laplacian): a pinning by the
-    # numerics would not survive the change of stencil and dt
+    # stage 3d: the state kept near the end of each stage-3c Pe d = 0.2 run (keep_checkpoints.sh:
+    # its last checkpoint, t = 3.6e6) continued at the same drive for T_PIN under the fast
+    # numerics (the twin: clocks restart and the fluid is re-solved, as for the other) and under
+    # the paper's (Table S1 dt, 5-point Laplacian): first meant as a grid-pinning check of an
+    # arrest; run with the fixed engine of docs/yielding.md section 8.3, it checks the fix on
+    # those states
     for s in SEEDS[1:]:
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5, Pe=pe_of(0.2, 0.5),
                  **scenes.rough_scene(0.9, s))

@@ -116,9 +116,10 @@ def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tupl
 
 
 def pinning(root: Path, t_start: float = 3.6e6) -> list[dict]:
-    """Stage 3d: each arrested state continued under the fast and the paper's numerics
-    (runs/stage3d_pinning_*/), against the original run over the same stretch of flow time
-    (its [t_start, t_start + T]); V_par's halves, gamma2, and the paper's stuck test."""
+    """Stage 3d: each kept state continued under the fast and the paper's numerics
+    (runs/stage3d_pinning_*/, made with the fixed engine of docs/yielding.md section 8.3),
+    against the original run over the same stretch of flow time (its [t_start, t_start + T]);
+    V_par's halves, gamma2, and the paper's stuck test |V_par| < 2.5e-3."""
     orig = {(r.cfg.seed, r.cfg.Pe): r for d in finished_points(root)
             if family_of(d, root).startswith("stage3_") for r in [Run(d)]}
     out = []
@@ -135,7 +136,7 @@ def pinning(root: Path, t_start: float = 3.6e6) -> list[dict]:
                         V_par_h2=r.v_mean(T / 2, T), gamma2=r.gamma2([(0, T)])[0],
                         V_par_original=(o.v_mean(t_start, t_start + T) if o is not None
                                         else float("nan")),
-                        stuck=bool(r.v_mean(0, T) < STUCK)))
+                        stuck=bool(abs(r.v_mean(0, T)) < STUCK)))
     return out
 
 
@@ -237,7 +238,9 @@ def main() -> None:
         if pin:
             pt = pl.DataFrame(pin).sort("seed", "numerics")
             pt.write_parquet(Path(a.out) / "stage3d_pinning.parquet")
-            print("\n## stage 3d: the arrested states continued under other numerics")
+            print("\n## stage 3d: stage 3c's states at t = 3.6e6 continued with the fixed engine "
+                  "(section 8.3) under the fast and the paper's numerics; V_par_original: the "
+                  "old engine over the same stretch")
             print(pt)
 
 
