@@ -41,6 +41,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   start_from);
 * stage4_rough_stokes_phi0.9_s<seed>.toml: stage 3 again with the engine whose droplet forces
   conserve momentum (docs/yielding.md, section 8.3): relaxed afresh, Pe d = 0.2, control, 0.8;
+* stage5_rough_stokes_phi0.9_s<seed>.toml: stage 2's Phi = 0.9 rough-walled points and control
+  again with the fixed engine (section 8.4);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -293,6 +295,17 @@ def main() -> None:
                      [{"t_sim": T_STAGE3, "Pe": [pe_of(0.2, 0.5), 0.0, pe_of(0.8, 0.5)]}],
                      f"stage 4: rough_stokes_phi0.9_s{s} with the fixed engine, d = 0.5 relaxed "
                      f"{T_RELAX2:.0e} (shared), Pe d = 0.2, the control and 0.8 for {T_STAGE3:.0e}")
+    # stage 5 (docs/yielding.md, section 8.4): stage 2's Phi = 0.9 rough-walled flow curve again
+    # with the fixed engine (stage 2 carried the lattice error), the same points and control, in
+    # new --out directories; placement 0's relaxation is stage 4's (the same relaxed state)
+    for s in SEEDS:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b["t_relax"] = T_RELAX2
+        write_shared(od, names, f"stage5_rough_stokes_phi0.9_s{s}",
+                     f"stage5_rough_stokes_phi0.9/s{s}", b, stages[2],
+                     f"stage 5: stage 2's rough_stokes_phi0.9_s{s} with the fixed engine, d = 0.5 "
+                     f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour

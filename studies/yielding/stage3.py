@@ -3,8 +3,11 @@ of the small drives stay flat to a strain well beyond an emulsion's yield strain
 solid below its yield stress would once it has loaded elastically?
 
     python studies/yielding/stage3.py        # > results/stage3.md, docs/figures/yielding_stage3.png
+    python studies/yielding/stage3.py --stage 4 --out studies/yielding/results/fixed \
+        > studies/yielding/results/fixed/stage4.md   # stage 4 (the fixed engine, section 8.4)
 
-For every finished stage-3 point (runs/stage3_*/, t_sim = 4e6) and its Pe = 0 control (the same
+For every finished stage-3 point (runs/stage3_*/, t_sim = 4e6; with ``--stage 4``, runs/stage4_*/,
+whose short-window twins are stage 5's, ``COUNTERPART``) and its Pe = 0 control (the same
 sweep, the same relaxed state, analyse.py's pairing):
 
 * mobility (V_par - V_ctrl)/Pe over windows of flow time: ``mob_stage2_window``, stage 2's
@@ -44,6 +47,10 @@ HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
 BLOCK = 2e5
 STUCK = 2.5e-3  # the paper's stuck threshold of <V_par>
+#: the family prefix of each long stage's short-window twin (the same relaxed states, the same
+#: bytes up to the twin's t_sim): stage 3 continued stage 2; stage 4 (fixed engine) has stage 5
+COUNTERPART = {3: "stage2_", 4: "stage5_"}
+STAGE = 3  # set by main (--stage)
 
 
 def _e(x: float) -> str:
@@ -54,7 +61,7 @@ def pairs(root: Path) -> list[tuple[str, Run, Run | None]]:
     """Every finished stage-3 point with its Pe = 0 control, or None while the control has not
     finished (then its numbers are the point's own, uncorrected: ``paired`` false)."""
     runs = [(family_of(d, root), Run(d)) for d in finished_points(root)
-            if family_of(d, root).startswith("stage3_")]
+            if family_of(d, root).startswith(f"stage{STAGE}_")]
     ctrl = {(f, _key(r.cfg)): r for f, r in runs if r.cfg.Pe == 0.0}
     return [(f, r, ctrl.get((f, _key(r.cfg)))) for f, r in runs if r.cfg.Pe > 0]
 
@@ -91,7 +98,7 @@ def rows(root: Path, stage2: pl.DataFrame | None) -> tuple[list[dict], list[tupl
         strain = 3 * x / cfg.L
         s2, t2 = float("nan"), 0.0
         if stage2 is not None:
-            f2 = fam.replace("stage3_", "stage2_", 1)
+            f2 = fam.replace(f"stage{STAGE}_", COUNTERPART[STAGE], 1)
             hit = stage2.filter((pl.col("family") == f2) & (pl.col("seed") == cfg.seed)
                                 & ((pl.col("Pe") - pe).abs() < 1e-9))
             if hit.height:
@@ -186,7 +193,7 @@ def plot_profiles(prof: list[dict], path: Path) -> None:
     ax.plot(yy, 4 * yy * (128 - yy) / 128**2, ":", color="gray", label="empty channel")
     ax.set(xlabel="y", ylabel="drive-driven u_x / (Pe V)")
     ax.legend(fontsize=7)
-    ax.set_title("stage 3, rough walls, Phi = 0.9: solid fluid, dashed droplets", fontsize=9)
+    ax.set_title(f"stage {STAGE}, rough walls, Phi = 0.9: solid fluid, dashed droplets", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -203,7 +210,8 @@ def plot(curves: list[tuple], path: Path) -> None:
     b.set_xlabel("flow time t / 10^6")
     b.set_ylabel("drive-driven strain 3 x / L")
     a.legend(fontsize=7)
-    fig.suptitle("Stages 3 and 3b: rough walls, stokes, d = 0.5, drives run 5-10x stage 2")
+    fig.suptitle(f"Stage {STAGE}{' and 3b' if STAGE == 3 else ''}: rough walls, stokes, d = 0.5, "
+                 f"drives run 5-10x stage {COUNTERPART[STAGE][5:-1]}")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
@@ -213,27 +221,31 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
     ap.add_argument("--out", default=str(HERE / "results"))
+    ap.add_argument("--stage", type=int, choices=sorted(COUNTERPART), default=3)
     a = ap.parse_args()
+    global STAGE
+    STAGE = a.stage
+    n = f"stage{STAGE}"
     pts = Path(a.out) / "points.parquet"
     stage2 = pl.read_parquet(pts) if pts.is_file() else None
     r, curves = rows(Path(a.runs), stage2)
     if not r:
-        print(f"no finished stage-3 point with its control under {a.runs}")
+        print(f"no finished {n} point with its control under {a.runs}")
         return
     t = pl.DataFrame(r).sort("family", "seed", "Pe")
-    t.write_parquet(Path(a.out) / "stage3.parquet")
-    plot(curves, DOCS / "yielding_stage3.png")
-    pin = pinning(Path(a.runs))
+    t.write_parquet(Path(a.out) / f"{n}.parquet")
+    plot(curves, DOCS / f"yielding_{n}.png")
+    pin = pinning(Path(a.runs)) if STAGE == 3 else []
     prof = arrest_profiles(Path(a.runs))
     if prof:
-        plot_profiles(prof, DOCS / "yielding_stage3_profiles.png")
-        pl.DataFrame(prof).write_parquet(Path(a.out) / "stage3_profiles.parquet")
+        plot_profiles(prof, DOCS / f"yielding_{n}_profiles.png")
+        pl.DataFrame(prof).write_parquet(Path(a.out) / f"{n}_profiles.parquet")
     with markdown():
-        print("## stage 3: mobility over windows of flow time (point - control), strain")
+        print(f"## stage {STAGE}: mobility over windows of flow time (point - control), strain")
         print("(paired = false: no finished control yet, the point's own V_par and strain)")
         print(t)
         if prof:
-            print("\n## stage 3: profiles early and late in the 4e6 runs (item 3)")
+            print(f"\n## stage {STAGE}: profiles early and late in the 4e6 runs (item 3)")
             print(pl.DataFrame(prof).drop("y", "u_fluid", "u_droplets"))
         if pin:
             pt = pl.DataFrame(pin).sort("seed", "numerics")

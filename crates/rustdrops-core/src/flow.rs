@@ -516,6 +516,14 @@ impl Stokes {
         let (w, hh, s, lx) = (geo.w, geo.h, geo.stride(), geo.lx);
         let x0 = b.gx0(geo);
         let (mut cur, mut m, mut pair) = (0.0, 0.0, 0.0);
+        // h - phi_i^2 on the box's columns -1..=w of a row (the columns beside the box, or the
+        // box's own where it wraps the whole channel), filled once per row by stepping the
+        // global and box columns: no integer division per site on this every-solve path
+        let mut others = if b.alone {
+            Vec::new()
+        } else {
+            vec![0.0; w + 2]
+        };
         for r in 0..hh {
             let pc = &b.phi[(r + PAD) * s + PAD..][..w];
             let fx = &b.force[r * w..][..w];
@@ -527,20 +535,19 @@ impl Stokes {
                 continue;
             }
             let hrow = h.row(b.oy as usize + r);
-            // h - phi_i^2 at the box column k (k = -1 and w: the columns beside the box, or
-            // the box's own where it wraps the whole channel)
-            let others = |k: isize| -> f64 {
-                let g = (x0 as isize + k).rem_euclid(lx as isize) as usize;
-                let kb = (g + lx - x0) % lx;
-                if kb < w {
+            // column k - 1 of the box: global column g, box column kb (mod lx)
+            let (mut g, mut kb) = ((x0 + lx - 1) % lx, lx - 1);
+            for o in others.iter_mut() {
+                *o = if kb < w {
                     hrow[g] - pc[kb] * pc[kb]
                 } else {
                     hrow[g]
-                }
-            };
+                };
+                g = if g + 1 == lx { 0 } else { g + 1 };
+                kb = if kb + 1 == lx { 0 } else { kb + 1 };
+            }
             for k in 0..w {
-                let ki = k as isize;
-                pair += pc[k] * pc[k] * 0.5 * (others(ki + 1) - others(ki - 1));
+                pair += pc[k] * pc[k] * 0.5 * (others[k + 2] - others[k]);
             }
         }
         if m <= 0.0 {
