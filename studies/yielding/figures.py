@@ -239,7 +239,10 @@ def plot_lanes(summary: pl.DataFrame, path: Path) -> pl.DataFrame:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", default=str(HERE / "results"))
+    ap.add_argument("--figure-suffix", default="",
+                    help="appended to the figures' names (e.g. _fixed for results/fixed)")
     a = ap.parse_args()
+    sfx = a.figure_suffix
     import matplotlib
 
     matplotlib.use("Agg")
@@ -260,14 +263,14 @@ def main() -> None:
     with pl.Config(**fmt):
         if not prof.is_empty():
             prof.write_parquet(res / "profiles.parquet")
-            plot_profiles(prof, FIG / "yielding_profiles.png")
+            plot_profiles(prof, FIG / f"yielding_profiles{sfx}.png")
             print("## plug width (item 3): |du/dy| < 10 % of its largest value; Newtonian: "
                   "newtonian_rel")
             print(prof.drop("y", "u_fluid", "u_droplets"))
-        ss = plot_stick_slip(pts, FIG / "yielding_stick_slip.png")
+        ss = plot_stick_slip(pts, FIG / f"yielding_stick_slip{sfx}.png")
         print("\n## stick-slip (item 4), the smallest drive of each family")
         print(pl.DataFrame(ss))
-        lanes = plot_lanes(summary, FIG / "yielding_lanes.png")
+        lanes = plot_lanes(summary, FIG / f"yielding_lanes{sfx}.png")
         print("\n## lanes (item 5)")
         print(lanes)
 

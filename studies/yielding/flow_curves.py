@@ -85,6 +85,8 @@ def fit_family(g: pl.DataFrame, n_boot: int = 200, seed: int = 0) -> dict[str, f
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--results", default=str(HERE / "results"))
+    ap.add_argument("--figure-suffix", default="",
+                    help="appended to the figure's name (e.g. _fixed for results/fixed)")
     args = ap.parse_args()
     pts = pl.read_parquet(Path(args.results) / "points.parquet")
     import matplotlib
@@ -130,7 +132,7 @@ def main() -> None:
         a.legend(fontsize=6)
     fig.tight_layout()
     FIG.mkdir(parents=True, exist_ok=True)
-    fig.savefig(FIG / "yielding_flow_curves.png", dpi=120)
+    fig.savefig(FIG / f"yielding_flow_curves{args.figure_suffix}.png", dpi=120)
     out = pl.DataFrame(fits)
     out.write_csv(Path(args.results) / "hb_fits.csv")
     with pl.Config(tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True, tbl_cols=20,
