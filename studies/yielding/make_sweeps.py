@@ -43,6 +43,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   conserve momentum (docs/yielding.md, section 8.3): relaxed afresh, Pe d = 0.2, control, 0.8;
 * stage5_rough_stokes_phi0.9_s<seed>.toml: stage 2's Phi = 0.9 rough-walled points and control
   again with the fixed engine (section 8.4);
+* stage6_aged_phi0.9_s0.toml: stage 4's placement-0 control aged to t = 2.4e6 (runs/_kept/),
+  driven afresh at Pe d = 0.2, 0.8, 3.2 beside its Pe = 0 continuation (section 8.4);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -85,6 +87,7 @@ T_STAGE2_LONG, T_STAGE2_SHORT = 400000, 200000
 T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
 T_PIN = 200000  # stage 3d: an arrested state continued under other numerics
 T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
+T_AGED = 200000  # stage 6: the aged packing's flow curve
 
 
 def t_sim(ped: float) -> int:
@@ -306,6 +309,20 @@ def main() -> None:
                      f"stage5_rough_stokes_phi0.9/s{s}", b, stages[2],
                      f"stage 5: stage 2's rough_stokes_phi0.9_s{s} with the fixed engine, d = 0.5 "
                      f"relaxed {T_RELAX2:.0e} (shared), with its Pe = 0 control")
+    # stage 6 (docs/yielding.md, section 8.4): stage 4's placement-0 control, aged at Pe = 0 to
+    # t = 2.4e6 (its droplets' mean shape anisotropy relaxed, its creep stopped; the state kept
+    # by hand from its checkpoint into runs/_kept/), driven afresh at Pe d = 0.2, 0.8, 3.2 for
+    # T_AGED beside its own Pe = 0 continuation: the flow curve of the aged packing
+    b = base(num, "stokes", seed=0, packing_fraction=0.9, d=0.5, **scenes.rough_scene(0.9, 0))
+    b["t_relax"] = 0
+    write(od, "stage6_aged_phi0.9_s0", "stage6_aged_phi0.9/s0",
+          {"base": b, "points": [{"t_sim": T_AGED, "Pe": [0.0] + [pe_of(x, 0.5)
+                                                               for x in (0.2, 0.8, 3.2)]}],
+           "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                     "start_from": "studies/yielding/runs/_kept/stage4_phi0.9_s0_ctrl_aged.bin"}},
+          f"stage 6: stage 4's placement-0 control aged to t = 2.4e6, driven at Pe d = 0.2, 0.8, "
+          f"3.2 and continued at Pe = 0 for {T_AGED:.0e}")
+    names.append("stage6_aged_phi0.9_s0")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour

@@ -6,9 +6,10 @@ final state (``final_state.bin``, at t_relax + t_sim + 1):
 
 * at Pe = 0 (the controls) it is the relaxation criterion of issue 13 along the run: the push
   over the smallest drive's force G_min L Lx (Pe d = 0.05), which the issue wants <= 1 %;
-* under a drive, ``push_over_drive`` = F_x / (G L Lx) is the share of the drive's force on the
-  fluid that the packing passes on to the asperities: a solid held by them takes nearly all of
-  it (the rest is the fluid's own wall friction), a suspension that flows past them far less.
+* under a drive, ``push_over_drive`` = F_x / (G L Lx): the asperities hold the packing back,
+  so F_x < 0, and -F_x / (G L Lx) is the share of the drive's force on the fluid that the
+  packing passes on to the asperities (a solid held by them would take nearly all of it, the
+  rest being the fluid's own wall friction; a suspension flowing past them less).
 
     python studies/yielding/push.py --out studies/yielding/results/fixed \
         > studies/yielding/results/fixed/push.md
