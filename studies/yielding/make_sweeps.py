@@ -45,6 +45,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   again with the fixed engine (section 8.4);
 * stage6_aged_phi0.9_s0.toml: stage 4's placement-0 control aged to t = 2.4e6 (runs/_kept/),
   driven afresh at Pe d = 0.2, 0.8, 3.2 beside its Pe = 0 continuation (section 8.4);
+* stage6b_aged_phi0.9_s0.toml: the same from stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6
+  (stopped there), at Pe d = 0.8, 3.2 and Pe = 0;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -323,6 +325,17 @@ def main() -> None:
           f"stage 6: stage 4's placement-0 control aged to t = 2.4e6, driven at Pe d = 0.2, 0.8, "
           f"3.2 and continued at Pe = 0 for {T_AGED:.0e}")
     names.append("stage6_aged_phi0.9_s0")
+    # stage 6b: the same from stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6, aged under the
+    # drive and stopped there (own V_par -5e-3, fluid flux 1 % of the empty rough channel's): does
+    # a larger drive move it (the yield stress bracket)?
+    write(od, "stage6b_aged_phi0.9_s0", "stage6b_aged_phi0.9/s0",
+          {"base": b, "points": [{"t_sim": T_AGED, "Pe": [0.0] + [pe_of(x, 0.5)
+                                                               for x in (0.8, 3.2)]}],
+           "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                     "start_from": "studies/yielding/runs/_kept/stage4_phi0.9_s0_Pe0.4_aged.bin"}},
+          f"stage 6b: stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6 (stopped), driven at "
+          f"Pe d = 0.8, 3.2 and continued at Pe = 0 for {T_AGED:.0e}")
+    names.append("stage6b_aged_phi0.9_s0")
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour
