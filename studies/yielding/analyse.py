@@ -123,15 +123,29 @@ def family_of(run_dir: Path, root: Path) -> str:
     return rel[0]
 
 
+def sweep_of(run_dir: Path, root: Path) -> tuple[str, ...]:
+    """The sweep directory a run belongs to (family/placement)."""
+    return run_dir.relative_to(root).parts[:2]
+
+
+def control_of(r: Run, controls: dict[tuple[Any, ...], list[Run]], root: Path) -> Run | None:
+    """The point's Pe = 0 control: the one of its own sweep (the same start: relaxation or
+    ``start_from`` state) if there is one, else one of another sweep with the same config
+    (stage 1 kept its controls in their own directories) covering the point's window."""
+    cands = [c for c in controls.get(_key(r.cfg), []) if c.cfg.t_sim >= r.cfg.t_sim]
+    own = [c for c in cands if sweep_of(c.dir, root) == sweep_of(r.dir, root)]
+    return (own or cands or [None])[0]
+
+
 def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
     points: list[Run] = []
-    controls: dict[tuple[Any, ...], Run] = {}
+    controls: dict[tuple[Any, ...], list[Run]] = {}
     fam: dict[Path, str] = {}
     for d in finished_points(root):
         r = Run(d)
         fam[d] = family_of(d, root)
         if r.cfg.Pe == 0.0:
-            controls[_key(r.cfg)] = r
+            controls.setdefault(_key(r.cfg), []).append(r)
         else:
             points.append(r)
     rows: list[dict[str, Any]] = []
@@ -139,8 +153,8 @@ def analyse(root: Path) -> tuple[pl.DataFrame, pl.DataFrame]:
         cfg = r.cfg
         T = cfg.t_sim
         lo, mid, hi = T / 2, 3 * T / 4, T
-        c = controls.get(_key(cfg))
-        covered = c is not None and c.cfg.t_sim >= T
+        c = control_of(r, controls, root)
+        covered = c is not None
         v = [r.v_mean(lo, hi), r.v_mean(lo, mid), r.v_mean(mid, hi)]
         vc = [c.v_mean(lo, hi), c.v_mean(lo, mid), c.v_mean(mid, hi)] if covered else [math.nan] * 3
         q = [r.q_mean(lo, hi), r.q_mean(lo, mid), r.q_mean(mid, hi)]

@@ -8,4 +8,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 . studies/yielding/lanes.sh
+# the start states, committed in studies/yielding/states/ (runs/ is not)
+mkdir -p studies/yielding/runs/_kept
+cp -n studies/yielding/states/stage4_phi0.9_s0_{ctrl,Pe0.4}_aged.bin studies/yielding/runs/_kept/
 lane stage6 stage6_aged_phi0.9_s0 stage6b_aged_phi0.9_s0
