@@ -28,8 +28,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import polars as pl
 import rustdrops
-from analyse import Q_ROUGH, markdown
-from rustdrops.observables import empty_channel_profile
+from analyse import markdown, q0_rough
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
@@ -62,9 +61,10 @@ def blocks(point: Path, control: Path) -> pl.DataFrame:
     cfg = rustdrops.Config.load(point / "config.toml")
     a, c = series(point), series(control)
     v_unit = cfg.M * cfg.eps / cfg.L
-    q0 = float(empty_channel_profile(cfg).sum()) * Q_ROUGH[cfg.L]
+    q0 = q0_rough(cfg)
     t_end = min(a["t"][-1], c["t"][-1])
     rows = []
+
     def mean(s: dict[str, np.ndarray], k: str, lo: float, tk: str = "t") -> float:
         m = (s[tk] >= lo) & (s[tk] < lo + BLOCK)
         return float(s[k][m].mean()) if m.any() else float("nan")
@@ -84,7 +84,7 @@ def plot(b: pl.DataFrame, path: Path, title: str) -> None:
     fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
     ax[0].plot(t, b["V_own"], label="point's own V_par")
     ax[0].plot(t, b["V_ctrl"], label="control's V_par")
-    ax[0].plot(t, b["mobility"] * 0.4, label="drive-driven (point - control)")
+    ax[0].plot(t, b["V_own"] - b["V_ctrl"], label="drive-driven (point - control)")
     ax[0].axhline(2.5e-3, color="gray", ls=":", lw=0.8)
     ax[0].axhline(-2.5e-3, color="gray", ls=":", lw=0.8)
     ax[0].set(xlabel="flow time / 10^6", ylabel="V_par / V, blocks of 5e4")

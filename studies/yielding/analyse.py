@@ -68,6 +68,11 @@ def _key(cfg: rustdrops.Config) -> tuple[Any, ...]:
             cfg.numerics, cfg.t_relax)
 
 
+def q0_rough(cfg: rustdrops.Config) -> float:
+    """The rough empty channel's flux at cfg's drive (the smooth one's times Q_ROUGH)."""
+    return float(empty_channel_profile(cfg).sum()) * Q_ROUGH.get(cfg.L, math.nan)
+
+
 def _window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return (t >= lo) & (t <= hi)
 

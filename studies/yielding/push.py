@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 import rustdrops
-from analyse import Q_ROUGH, Run, empty_channel_profile, family_of, markdown
+from analyse import Run, family_of, markdown, q0_rough
 
 HERE = Path(__file__).parent
 FAMILIES = ("stage4_", "stage5_")
@@ -47,7 +47,7 @@ def control_flux(runs: Path) -> list[dict]:
         if r.flux is None:
             continue
         cmin = r.cfg.replace(Pe=0.05 / r.cfg.d)
-        q0min = float(empty_channel_profile(cmin).sum()) * Q_ROUGH[r.cfg.L]
+        q0min = q0_rough(cmin)
         t, q = r.flux
         for lo in np.arange(0.0, r.cfg.t_sim, BLOCK):
             m = (t >= lo) & (t < lo + BLOCK)
