@@ -47,6 +47,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   driven afresh at Pe d = 0.2, 0.8, 3.2 beside its Pe = 0 continuation (section 8.4);
 * stage6b_aged_phi0.9_s0.toml: the same from stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6
   (stopped there), at Pe d = 0.8, 3.2 and Pe = 0;
+* stage7_age_phi0.9_s<1,2>.toml: the aged protocol (section 8.5): stage 5's placement-1, -2
+  controls aged at Pe = 0 to 4.5e6 after placing (stage 4's placement-0 control's age);
+* stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -90,6 +93,7 @@ T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
 T_PIN = 200000  # stage 3d: an arrested state continued under other numerics
 T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
 T_AGED = 200000  # stage 6: the aged packing's flow curve
+T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from t = 9e5 to 3.5e6 after relaxing
 
 
 def t_sim(ped: float) -> int:
@@ -336,6 +340,38 @@ def main() -> None:
           f"stage 6b: stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6 (stopped), driven at "
           f"Pe d = 0.8, 3.2 and continued at Pe = 0 for {T_AGED:.0e}")
     names.append("stage6b_aged_phi0.9_s0")
+    # stage 7 (docs/yielding.md, section 8.5): the aged protocol. Placements 1 and 2 aged at
+    # Pe = 0 from stage 5's controls (t = 4e5 after the 5e5 relaxation, their final states copied
+    # to runs/_kept/ by stage7.sh) for T_AGE7, to a total age of 4e6 + 5e5 after placing, that of
+    # stage 4's placement-0 control (whose anisotropy and creep ended at 2.5-2.8e6 of age)
+    for s in SEEDS[1:]:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b.update(t_relax=0, t_sim=T_AGE7, Pe=0.0)
+        n = f"stage7_age_phi0.9_s{s}"
+        write(od, n, f"stage7_age_phi0.9/s{s}",
+              {"base": b, "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                                    "start_from": f"studies/yielding/runs/_kept/stage5_phi0.9_"
+                                                  f"s{s}_ctrl_final.bin"}},
+              f"stage 7: stage 5's placement-{s} control (t = 4e5 after the 5e5 relaxation) aged "
+              f"{T_AGE7:.1e} more at Pe = 0")
+        names.append(n)
+    # stage 8: stage 5's points (Pe d = 0.05, 0.2 for 4e5, 0.8, 3.2 for 2e5, the Pe = 0
+    # control) from the three aged states (placement 0: stage 4's control at 4e6 + 1)
+    for s in SEEDS:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b["t_relax"] = 0
+        start = ("stage4_phi0.9_s0_ctrl_final.bin" if s == 0
+                 else f"stage7_phi0.9_s{s}_aged.bin")
+        n = f"stage8_aged_phi0.9_s{s}"
+        write(od, n, f"stage8_aged_phi0.9/s{s}",
+              {"base": b, "points": stages[2],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 8: stage 5's flow-curve points and control from placement {s} aged at "
+              f"Pe = 0 to 4.5e6 after placing")
+        names.append(n)
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first
     # place a jamming yield stress can appear; 1.05 on 40-site boxes only 0.79 (the vapour
