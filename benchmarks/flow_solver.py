@@ -3,9 +3,11 @@
     .venv/bin/python benchmarks/flow_solver.py > benchmarks/results/flow_solver.txt
 
 Single-threaded. For L = 128, 256, 512 (Lx = L): the flow solve with a random force, without and
-with an obstacle (a disc of radius L/16, chi = 1e4 eta, at mid-channel: the sparse Cholesky path),
-the one-off setup (FFT plans + per-mode factors, or the sparse factorisation), and the engine's
-step on the benchmark scene of the same L (rustdrops bench's: packing 0.67, d = 0.5, 1 thread).
+with an obstacle (a disc of radius L/16, chi = 1e4 eta, at mid-channel: since 0.2.1 the
+capacitance path at L = 128, 256 and the sparse Cholesky at 512, beyond 2048 obstacle faces; the
+results file predates 0.2.1: benchmarks/obstacle_solver.py compares the two), the one-off
+setup (FFT plans + per-mode factors, or the sparse factorisation), and the engine's step on
+the benchmark scene of the same L (rustdrops bench's: packing 0.67, d = 0.5, 1 thread).
 Timings are medians of a few repeats on a shared machine; the whole script takes ~1 minute.
 """
 

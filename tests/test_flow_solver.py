@@ -129,13 +129,17 @@ CASES = {
 }
 
 
+@pytest.mark.parametrize("method", ["auto", "sparse"])
 @pytest.mark.parametrize("case", list(CASES))
-def test_matches_independent_reference(case):
+def test_matches_independent_reference(case, method):
+    # "auto" with an obstacle is the capacitance correction of the Fourier solve, "sparse" the
+    # sparse Cholesky of the whole system: both against the same primitive-variable reference
     L, Lx, eta, G = 16, 24, 0.9, 0.07
     friction, obstacle = CASES[case]
     fx, fy = random_force(L, Lx, 11)
     fy_garbage = fy.copy()  # wall rows of fy are ignored by definition
-    ux, uy, psi = flow.solve(fx, fy_garbage, eta=eta, friction=friction, G=G, obstacle=obstacle)
+    ux, uy, psi = flow.solve(fx, fy_garbage, eta=eta, friction=friction, G=G, obstacle=obstacle,
+                             method=method)
     rx, ry = reference(fx, fy, eta, friction, G, obstacle)
     scale = max(np.abs(rx).max(), np.abs(ry).max())
     err = max(np.abs(ux - rx).max(), np.abs(uy - ry).max()) / scale
@@ -261,6 +265,7 @@ def test_sites_to_faces_positions():
         ({"obstacle": np.zeros((9, 6))}, "obstacle"),
         ({"obstacle": -np.ones((8, 6))}, "obstacle"),
         ({"fx": [["a"] * 6] * 8}, "fx"),
+        ({"method": "banded"}, "method"),
     ],
 )
 def test_validation(kwargs, key):
@@ -282,3 +287,6 @@ def test_binding_errors_are_config_errors():
     with pytest.raises(ConfigError) as e:
         _rustdrops.flow_solve(np.zeros((8, 6)), np.zeros((8, 6)), 1.0, 0.0, 0.0)
     assert e.value.key == "fy"
+    with pytest.raises(ConfigError) as e:
+        _rustdrops.flow_solve(np.zeros((8, 6)), np.zeros((9, 6)), 1.0, 0.0, 0.0, method="x")
+    assert e.value.key == "method"

@@ -45,6 +45,7 @@ def flow_solve(
     g: float,
     obstacle: npt.NDArray[np.float64] | None = None,
     repeat: int = 1,
+    method: str = "auto",
 ) -> tuple[
     npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], float, float
 ]: ...

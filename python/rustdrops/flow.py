@@ -82,6 +82,15 @@ def _checked(fx, fy, eta, friction, G, obstacle):
     return fx_a, fy_a, eta_f, fr, g, ob
 
 
+METHODS = ("auto", "sparse")
+
+
+def _method(method: str) -> str:
+    if method not in METHODS:
+        raise ConfigError(f"method: must be one of {METHODS}, got {method!r}", "method")
+    return method
+
+
 def solve(
     fx: npt.ArrayLike,
     fy: npt.ArrayLike,
@@ -90,6 +99,7 @@ def solve(
     friction: float = 0.0,
     G: float = 0.0,
     obstacle: npt.ArrayLike | None = None,
+    method: str = "auto",
 ) -> tuple[Array, Array, Array]:
     """Flow driven by the face forces ``fx``, ``fy`` and the pressure gradient ``G``.
 
@@ -111,7 +121,11 @@ def solve(
     obstacle : (L, Lx) array >= 0, optional
         Brinkman penalty chi at the sites ``[r, c]`` at ``(c + 1/2, r + 1/2)`` (large inside
         obstacles: ~1e4 eta holds the fluid to 1e-4 of the centreline speed inside a disc of
-        radius 8). The solver then factors the full 2-D system (sparse Cholesky) on every call.
+        radius 8). The obstacle enters as a correction on the faces where chi > 0 (capacitance:
+        a dense factor of their number k, built on every call; k <= 2048), or, beyond that k or
+        with ``method = "sparse"``, the full 2-D system is factored (sparse Cholesky).
+    method : "auto" or "sparse"
+        ``"sparse"`` forces the sparse Cholesky path (a cross-check of the default).
 
     Returns
     -------
@@ -125,10 +139,12 @@ def solve(
     Raises
     ------
     rustdrops.errors.ConfigError
-        for a wrong shape, a non-finite value, ``eta <= 0``, ``friction < 0`` or a negative
-        obstacle; ``.key`` names the argument.
+        for a wrong shape, a non-finite value, ``eta <= 0``, ``friction < 0``, a negative
+        obstacle or an unknown ``method``; ``.key`` names the argument.
     """
-    ux, uy, psi, _, _ = _rustdrops.flow_solve(*_checked(fx, fy, eta, friction, G, obstacle))
+    ux, uy, psi, _, _ = _rustdrops.flow_solve(
+        *_checked(fx, fy, eta, friction, G, obstacle), method=_method(method)
+    )
     return ux, uy, psi
 
 
@@ -141,16 +157,18 @@ def timed_solve(
     G: float = 0.0,
     obstacle: npt.ArrayLike | None = None,
     repeat: int = 10,
+    method: str = "auto",
 ) -> tuple[tuple[Array, Array, Array], float, float]:
     """:func:`solve` with timings: ``((u_x, u_y, psi), setup_seconds, seconds_per_solve)``.
 
-    The solver is built (FFT plans and per-mode factors, or the sparse Cholesky factor) once and
+    The solver is built (FFT plans and per-mode factors, the obstacle's capacitance factor, or the
+    sparse Cholesky factor) once and
     the solve repeated ``repeat`` times inside Rust (single-threaded).
     """
     if int(repeat) < 1:
         raise ConfigError(f"repeat: must be >= 1, got {repeat}", "repeat")
     ux, uy, psi, setup, per = _rustdrops.flow_solve(
-        *_checked(fx, fy, eta, friction, G, obstacle), repeat=int(repeat)
+        *_checked(fx, fy, eta, friction, G, obstacle), repeat=int(repeat), method=_method(method)
     )
     return (ux, uy, psi), setup, per
 

@@ -50,6 +50,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage7_age_phi0.9_s<1,2>.toml: the aged protocol (section 8.5): stage 5's placement-1, -2
   controls aged at Pe = 0 to 4.5e6 after placing (stage 4's placement-0 control's age);
 * stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
+* stage9_creep_phi0.9_s0_Pe<Pe>.toml: stage 8's placement-0 points at Pe d <= 0.8 and its control
+  continued 8e5 at the same drive from their own final states (the decaying creep);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -94,6 +96,7 @@ T_PIN = 200000  # stage 3d: an arrested state continued under other numerics
 T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
 T_AGED = 200000  # stage 6: the aged packing's flow curve
 T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from t = 9e5 to 3.5e6 after relaxing
+T_CREEP = 800000  # stage 9: stage 8's placement-0 points continued (their creep decays)
 
 
 def t_sim(ped: float) -> int:
@@ -371,6 +374,24 @@ def main() -> None:
                          "start_from": f"studies/yielding/runs/_kept/{start}"}},
               f"stage 8: stage 5's flow-curve points and control from placement {s} aged at "
               f"Pe = 0 to 4.5e6 after placing")
+        names.append(n)
+    # stage 9: stage 8's placement-0 points, whose drive-driven velocity at Pe d <= 0.8 decays
+    # through the whole window (creep of the aged solid, proportional to the drive), continued
+    # T_CREEP at the same drive from each point's own final state (stage9.sh copies them into
+    # runs/_kept/): does the creep stop, or settle to a steady flow?
+    b = base(num, "stokes", seed=0, packing_fraction=0.9, d=0.5, **scenes.rough_scene(0.9, 0))
+    b["t_relax"] = 0
+    for ped, ts in ((0.0, T_STAGE2_LONG), (0.05, T_STAGE2_LONG), (0.2, T_STAGE2_LONG),
+                    (0.8, T_STAGE2_SHORT)):
+        pe = pe_of(ped, 0.5)
+        n = f"stage9_creep_phi0.9_s0_Pe{pe}"
+        write(od, n, "stage9_creep_phi0.9/s0",
+              {"base": {**b, "Pe": pe, "t_sim": T_CREEP},
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/stage8_phi0.9_s0_Pe{pe}"
+                                       f"_final.bin"}},
+              f"stage 9: stage 8's placement-0 point at Pe d = {ped} (t_sim = {ts:.0e} from the "
+              f"aged state) continued {T_CREEP:.0e} at the same drive")
         names.append(n)
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83
     # by body area (Phi = 0.8 / 0.9 are 0.71 / 0.78, below random close packing), the first

@@ -391,7 +391,18 @@ impl Stokes {
 
     /// `obstacle`: chi at the sites (L x Lx), e.g. from [`Stokes::obstacle_of`].
     pub fn new(p: &Params, obstacle: Option<&[f64]>) -> Result<Self> {
-        let solver = crate::stokes::StokesSolver::new(p.l, p.lx, p.eta, p.friction, obstacle)?;
+        Self::with_method(p, obstacle, crate::stokes::Method::Auto)
+    }
+
+    /// [`Stokes::new`] on a chosen linear solver (the sparse Cholesky as a cross-check).
+    pub fn with_method(
+        p: &Params,
+        obstacle: Option<&[f64]>,
+        method: crate::stokes::Method,
+    ) -> Result<Self> {
+        let solver = crate::stokes::StokesSolver::with_method(
+            p.l, p.lx, p.eta, p.friction, obstacle, method,
+        )?;
         let out = solver.new_flow();
         let n = p.l * p.lx;
         Ok(Stokes {
@@ -429,6 +440,11 @@ impl Stokes {
     }
 
     /// The body force G of the drive (zero while relaxing).
+    /// The linear solver in use ([`crate::stokes::StokesSolver::backend`]).
+    pub fn backend(&self) -> &'static str {
+        self.solver.backend()
+    }
+
     pub fn drive(&self) -> f64 {
         self.g_on
     }

@@ -1419,6 +1419,57 @@ mod tests {
         );
     }
 
+    /// Frozen droplets under the default obstacle solve (capacitance on the Fourier solve) and
+    /// under the sparse Cholesky of the whole system: the same trajectory to round-off, with a
+    /// droplet pressed on the frozen one and the drive on.
+    #[test]
+    fn the_obstacle_solvers_step_alike() {
+        let start = || {
+            let mut p = Params::table_s1(64);
+            p.pe = 20.0;
+            p.flow = crate::params::FlowModel::Stokes;
+            p.eta = 50.0;
+            p.flow_every = 1;
+            let init = InitSpec {
+                centers: vec![(30.0, 32.0), (43.0, 30.0), (16.0, 12.0), (50.0, 52.0)],
+                packing_fraction: 0.0,
+                seed: 0,
+                frozen: vec![1],
+            };
+            Simulation::new(p, &init, 1).unwrap()
+        };
+        let run = |method: crate::stokes::Method, want: &str| {
+            let mut s = start();
+            let frozen: Vec<&Subdomain> = s.boxes.iter().filter(|b| b.frozen).collect();
+            let chi = crate::flow::Stokes::obstacle_of(&frozen, &s.geom, &s.params);
+            let st = crate::flow::Stokes::with_method(&s.params, chi.as_deref(), method).unwrap();
+            assert_eq!(st.backend(), want);
+            s.set_flow(Box::new(st)).unwrap();
+            s.relax(10.0).unwrap();
+            s.advance_n(40).unwrap();
+            s
+        };
+        let a = run(crate::stokes::Method::Auto, "capacitance");
+        let b = run(crate::stokes::Method::Sparse, "sparse");
+        let max_diff = |x: &Simulation, y: &Simulation| {
+            let mut d: f64 = 0.0;
+            for (bx, by) in x.boxes.iter().zip(&y.boxes) {
+                assert_eq!((bx.ox, bx.oy), (by.ox, by.oy));
+                for (p, q) in bx.phi.iter().zip(&by.phi) {
+                    d = d.max((p - q).abs());
+                }
+            }
+            d
+        };
+        let (d, moved) = (max_diff(&a, &b), max_diff(&a, &start()));
+        println!(
+            "capacitance vs sparse after relax 10 + 40 steps: max|dphi| = {d:.1e} (moved {moved:.1e})"
+        );
+        assert!(d < 1e-11, "{d}");
+        // the fields moved, so the comparison could fail
+        assert!(moved > 1e-4, "{moved}");
+    }
+
     #[test]
     fn kept_face_windows_are_those_of_the_flow_now() {
         let mut s = dense_stokes(4);

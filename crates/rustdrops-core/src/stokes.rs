@@ -40,18 +40,28 @@
 //! `Q = Σ_j u_x`) is a free unknown. Because u_y = 0 for k = 0, that mode is solved in velocity
 //! space instead (a tridiagonal system for the u_x profile, conditioned ∝ L² instead of the ψ
 //! biharmonic's ∝ L⁴; ψ is its running sum): this is what makes the empty channel exact to
-//! 1e-14 at L = 128 (it was 3e-12 already at L = 33 through the ψ system). With an obstacle the operator is not diagonal in Fourier space:
+//! 1e-14 at L = 128 (it was 3e-12 already at L = 33 through the ψ system). With an obstacle the operator is not diagonal in Fourier space.
+//! It differs from the obstacle-free one only on the k faces where χ > 0, a rank-k correction,
+//! so by default (k ≤ [`CAPACITANCE_MAX_FACES`]) it is solved by capacitance (Woodbury): with S the
+//! obstacle-free solve (face force → face velocity), the obstacle's force g = −χ u on those faces
+//! solves the k × k SPD system `(W_K χ_K⁻¹ + (W S)_KK) g = −W_K (S f)_K` (W S is symmetric: the
+//! energy inner product), factored once (dense Cholesky), and u = S(f + g): two Fourier solves
+//! and a k × k triangular pair per solve. Otherwise (many obstacle faces, or [`Method::Sparse`]),
 //! the full 2-D system is factored once by faer's sparse Cholesky (AMD ordering, supernodal), and
 //! each solve is two triangular solves plus one step of iterative refinement whose residual is
 //! evaluated through the velocity, `Cᵀ(W(f + G x̂) − M Cψ)` (without it the ψ error is ~1e-10 of
-//! max|ψ| at L = 48; with it 1e-15, measured in `stokes_fourier_and_sparse_agree`).
+//! max|ψ| at L = 48; with it 1e-15, measured in `stokes_fourier_and_sparse_agree`). The two
+//! obstacle backends agree to ~1e-12 of the flow (`stokes_capacitance_and_sparse_agree`); the
+//! capacitance one is about 8x faster per solve on the study's rough walls
+//! (benchmarks/stokes_obstacle.py).
 
 use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::{factor::cholesky_in_place, solve::solve_in_place_with_conj};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, Mat, MatMut, Par, Side};
 use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
@@ -63,11 +73,17 @@ pub const WALL_WEIGHT: f64 = 0.75;
 /// Which linear solver [`StokesSolver`] uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
-    /// Fourier/banded without an obstacle, sparse Cholesky with one.
+    /// Fourier/banded without an obstacle; with one, capacitance on top of it up to
+    /// [`CAPACITANCE_MAX_FACES`] obstacle faces, sparse Cholesky beyond.
     Auto,
     /// Sparse Cholesky of the full 2-D system even without an obstacle (cross-checks).
     Sparse,
 }
+
+/// Most obstacle faces (χ > 0) the capacitance backend takes: its dense factor holds 8 k² bytes
+/// (33 MB at 2048) and costs 2 k² flops per solve, the sparse solve's cost at about that k on
+/// L = 128; beyond it [`Method::Auto`] takes the sparse Cholesky.
+pub const CAPACITANCE_MAX_FACES: usize = 2048;
 
 /// A velocity field with its streamfunction (layouts in the module docs, row-major).
 #[derive(Debug, Clone, PartialEq)]
@@ -522,6 +538,84 @@ fn mode_bands(
     }
 }
 
+/// The obstacle as a rank-k correction of the Fourier solve (module docs).
+struct Capacitance {
+    /// Velocity index (the `vel` layout) of each obstacle face.
+    faces: Vec<usize>,
+    /// Per face: its ψ dofs with the curl coefficients, and its ū row (u_x faces).
+    curl: Vec<[(Option<usize>, f64); 2]>,
+    row: Vec<Option<usize>>,
+    /// W at each face.
+    w: Vec<f64>,
+    /// Lower Cholesky factor of `W_K χ_K⁻¹ + (W S)_KK`.
+    factor: Mat<f64>,
+    g: Vec<f64>,
+    /// The correction's face forces (zero off the obstacle faces) and its solution.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    dof: Vec<f64>,
+    ubar: Vec<f64>,
+}
+
+impl Capacitance {
+    /// Velocity of face `a` from a Fourier-path solution (ψ′ dofs with Q′ = 0, and ū).
+    fn face_velocity(&self, a: usize, dof: &[f64], ubar: &[f64]) -> f64 {
+        let mut u = self.row[a].map_or(0.0, |j| ubar[j]);
+        for (p, c) in self.curl[a] {
+            if let Some(p) = p {
+                u += c * dof[p];
+            }
+        }
+        u
+    }
+
+    /// Index into `fx` ((L × Lx)) or `fy` ((L+1) × Lx) of face v, and which.
+    fn force_slot(v: usize, l: usize, lx: usize) -> (bool, usize) {
+        if v < l * lx {
+            (true, v)
+        } else {
+            (false, lx + (v - l * lx))
+        }
+    }
+
+    fn set_forces(&mut self, l: usize, lx: usize, vals: Option<&[f64]>) {
+        for (a, &v) in self.faces.iter().enumerate() {
+            let val = vals.map_or(0.0, |g| g[a]);
+            match Self::force_slot(v, l, lx) {
+                (true, i) => self.fx[i] = val,
+                (false, i) => self.fy[i] = val,
+            }
+        }
+    }
+
+    /// Adds the obstacle's correction to the obstacle-free solution (dof, ubar) in place.
+    fn correct(&mut self, f: &mut Fourier, l: usize, lx: usize, dof: &mut [f64], ubar: &mut [f64]) {
+        let mut g = std::mem::take(&mut self.g);
+        for (a, ga) in g.iter_mut().enumerate() {
+            *ga = -self.w[a] * self.face_velocity(a, dof, ubar);
+        }
+        let k = g.len();
+        solve_in_place_with_conj(
+            self.factor.as_ref(),
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut g, k, 1),
+            Par::Seq,
+            MemStack::new(&mut []),
+        );
+        self.set_forces(l, lx, Some(&g));
+        self.g = g;
+        f.solve(l, lx, &mut self.dof, false, Some((&self.fx, &self.fy)));
+        f.solve_mean(l, lx, &self.fx, 0.0, &mut self.ubar);
+        self.set_forces(l, lx, None);
+        for (d, c) in dof.iter_mut().zip(&self.dof) {
+            *d += c;
+        }
+        for (u, c) in ubar.iter_mut().zip(&self.ubar) {
+            *u += c;
+        }
+    }
+}
+
 /// Sparse Cholesky of the full 2-D system (obstacles).
 struct Sparse {
     symbolic: SymbolicCholesky<usize>,
@@ -540,6 +634,8 @@ pub struct StokesSolver {
     chi_y: Vec<f64>,
     has_obstacle: bool,
     fourier: Option<Fourier>,
+    /// With `fourier`: the obstacle's capacitance correction.
+    cap: Option<Capacitance>,
     sparse: Option<Sparse>,
     /// ψ dofs: rows j = 1..L−1 (each Lx, row-major), then Q.
     dof: Vec<f64>,
@@ -562,7 +658,7 @@ impl std::fmt::Debug for StokesSolver {
             .field("eta", &self.eta)
             .field("friction", &self.friction)
             .field("obstacle", &self.has_obstacle)
-            .field("sparse", &self.sparse.is_some())
+            .field("backend", &self.backend())
             .finish()
     }
 }
@@ -646,6 +742,7 @@ impl StokesSolver {
             chi_y,
             has_obstacle,
             fourier: None,
+            cap: None,
             sparse: None,
             dof: vec![0.0; ndof],
             ubar: vec![0.0; l],
@@ -655,12 +752,105 @@ impl StokesSolver {
             mvel: vec![0.0; (2 * l - 1) * lx],
             refine: 1,
         };
-        if has_obstacle || method == Method::Sparse {
+        let n_faces = s.obstacle_faces().len();
+        if method == Method::Sparse || n_faces > CAPACITANCE_MAX_FACES {
             s.sparse = Some(s.factor_sparse()?);
         } else {
             s.fourier = Some(Fourier::new(l, lx, eta, friction)?);
+            if has_obstacle {
+                s.cap = Some(s.factor_capacitance()?);
+            }
         }
         Ok(s)
+    }
+
+    /// Velocity indices (the `vel` layout) of the faces where χ > 0.
+    fn obstacle_faces(&self) -> Vec<usize> {
+        let (l, lx) = (self.l, self.lx);
+        let ux = (0..l * lx).filter(|&v| self.chi_x[v] > 0.0);
+        let uy = (lx..l * lx)
+            .filter(|&i| self.chi_y[i] > 0.0)
+            .map(|i| l * lx + i - lx);
+        ux.chain(uy).collect()
+    }
+
+    /// The capacitance matrix `W_K χ_K⁻¹ + (W S)_KK`, one obstacle-free solve per obstacle face,
+    /// and its Cholesky factor.
+    fn factor_capacitance(&mut self) -> Result<Capacitance> {
+        let (l, lx) = (self.l, self.lx);
+        let faces = self.obstacle_faces();
+        let k = faces.len();
+        let curl: Vec<_> = faces.iter().map(|&v| self.curl_row(v)).collect();
+        let row: Vec<_> = faces
+            .iter()
+            .map(|&v| (v < l * lx).then_some(v / lx))
+            .collect();
+        let w: Vec<_> = faces
+            .iter()
+            .map(|&v| if v < l * lx { wall_w(v / lx, l) } else { 1.0 })
+            .collect();
+        let chi: Vec<_> = faces
+            .iter()
+            .map(|&v| match Capacitance::force_slot(v, l, lx) {
+                (true, i) => self.chi_x[i],
+                (false, i) => self.chi_y[i],
+            })
+            .collect();
+        let mut c = Capacitance {
+            faces,
+            curl,
+            row,
+            w,
+            factor: Mat::zeros(k, k),
+            g: vec![0.0; k],
+            fx: vec![0.0; l * lx],
+            fy: vec![0.0; (l + 1) * lx],
+            dof: vec![0.0; self.dof.len()],
+            ubar: vec![0.0; l],
+        };
+        let f = self
+            .fourier
+            .as_mut()
+            .expect("capacitance sits on the Fourier solve");
+        let mut unit = vec![0.0; k];
+        for b in 0..k {
+            unit[b] = 1.0;
+            c.set_forces(l, lx, Some(&unit));
+            unit[b] = 0.0;
+            f.solve(l, lx, &mut c.dof, false, Some((&c.fx, &c.fy)));
+            f.solve_mean(l, lx, &c.fx, 0.0, &mut c.ubar);
+            for a in 0..k {
+                c.factor[(a, b)] = c.w[a] * c.face_velocity(a, &c.dof, &c.ubar);
+            }
+        }
+        c.set_forces(l, lx, None);
+        for (a, chi_a) in chi.iter().enumerate() {
+            for b in 0..a {
+                let m = 0.5 * (c.factor[(a, b)] + c.factor[(b, a)]);
+                c.factor[(a, b)] = m;
+                c.factor[(b, a)] = m;
+            }
+            c.factor[(a, a)] += c.w[a] / chi_a;
+        }
+        let fail =
+            |what: String| Error::config("obstacle", format!("capacitance Cholesky: {what}"));
+        let mut mem = MemBuffer::try_new(
+            faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+                k,
+                Par::Seq,
+                Default::default(),
+            ),
+        )
+        .map_err(|e| fail(format!("{e:?}")))?;
+        cholesky_in_place(
+            c.factor.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|e| fail(format!("{e:?}")))?;
+        Ok(c)
     }
 
     pub fn l(&self) -> usize {
@@ -672,6 +862,16 @@ impl StokesSolver {
     /// True when the sparse Cholesky backend is in use.
     pub fn is_sparse(&self) -> bool {
         self.sparse.is_some()
+    }
+
+    /// The backend in use: "fourier" (no obstacle), "capacitance" (obstacle on top of the
+    /// Fourier solve) or "sparse".
+    pub fn backend(&self) -> &'static str {
+        match (&self.sparse, &self.cap) {
+            (Some(_), _) => "sparse",
+            (None, Some(_)) => "capacitance",
+            (None, None) => "fourier",
+        }
     }
 
     /// An output buffer of the right shape.
@@ -943,6 +1143,9 @@ impl StokesSolver {
         if let Some(f) = self.fourier.as_mut() {
             f.solve(l, lx, &mut self.dof, false, Some((fx, fy)));
             f.solve_mean(l, lx, fx, g, &mut self.ubar);
+            if let Some(c) = self.cap.as_mut() {
+                c.correct(f, l, lx, &mut self.dof, &mut self.ubar);
+            }
         } else {
             // right-hand side Cᵀ W (f + G x̂) on the ψ dofs
             for j in 0..l {

@@ -670,9 +670,11 @@ fn _rustdrops(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// python/rustdrops/flow.py). fx: (L, Lx) on the u_x faces, fy: (L+1, Lx) on the u_y faces,
 /// obstacle: (L, Lx) at the sites or None. Returns (u_x, u_y, psi, setup_s, solve_s): the solver is
 /// built (and factored) once, then the solve is repeated `repeat` times (timing; same result);
-/// `solve_s` is the mean time of one solve. The GIL is released during setup and solves.
+/// `solve_s` is the mean time of one solve. `method`: "auto" (Fourier; with an obstacle the
+/// capacitance correction, or sparse Cholesky beyond its face limit) or "sparse" (sparse
+/// Cholesky always; cross-checks and benchmarks). The GIL is released during setup and solves.
 #[pyfunction]
-#[pyo3(signature = (fx, fy, eta, friction, g, obstacle=None, repeat=1))]
+#[pyo3(signature = (fx, fy, eta, friction, g, obstacle=None, repeat=1, method="auto"))]
 #[allow(clippy::too_many_arguments)]
 fn flow_solve<'py>(
     py: Python<'py>,
@@ -683,6 +685,7 @@ fn flow_solve<'py>(
     g: f64,
     obstacle: Option<numpy::PyReadonlyArray2<'py, f64>>,
     repeat: usize,
+    method: &str,
 ) -> PyResult<(
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -691,6 +694,19 @@ fn flow_solve<'py>(
     f64,
 )> {
     use numpy::PyUntypedArrayMethods;
+    let method = match method {
+        "auto" => core::stokes::Method::Auto,
+        "sparse" => core::stokes::Method::Sparse,
+        other => {
+            return Err(raise(
+                py,
+                Error::config(
+                    "method",
+                    format!("must be \"auto\" or \"sparse\", got {other:?}"),
+                ),
+            ))
+        }
+    };
     let (l, lx) = (fx.shape()[0], fx.shape()[1]);
     if fy.shape() != [l + 1, lx] {
         return Err(raise(
@@ -720,7 +736,8 @@ fn flow_solve<'py>(
     };
     let res = py.detach(|| -> core::Result<(core::stokes::Flow, f64, f64)> {
         let t0 = std::time::Instant::now();
-        let mut s = core::stokes::StokesSolver::new(l, lx, eta, friction, obs.as_deref())?;
+        let mut s =
+            core::stokes::StokesSolver::with_method(l, lx, eta, friction, obs.as_deref(), method)?;
         let mut out = s.new_flow();
         let setup = t0.elapsed().as_secs_f64();
         let t1 = std::time::Instant::now();

@@ -232,7 +232,12 @@ fn stokes_divergence_and_energy_identity_roundoff() {
     let (l, lx, eta) = (24usize, 40usize, 0.8);
     for (name, gamma, obst) in configs(l, lx) {
         let mut s = StokesSolver::new(l, lx, eta, gamma, obst.as_deref()).unwrap();
-        assert_eq!(s.is_sparse(), obst.is_some());
+        let want = if obst.is_some() {
+            "capacitance"
+        } else {
+            "fourier"
+        };
+        assert_eq!(s.backend(), want);
         let (fx, fy) = random_forces(l, lx, 7);
         let g = 0.05;
         let f = solve(&mut s, &fx, &fy, g);
@@ -299,6 +304,138 @@ fn stokes_fourier_and_sparse_agree() {
         );
         assert!(d <= 1e-13 * scale);
     }
+}
+
+fn max_rel_diff(a: &Flow, b: &Flow) -> f64 {
+    let scale = max_abs(&a.ux).max(max_abs(&a.uy));
+    let d = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    };
+    d(&a.ux, &b.ux).max(d(&a.uy, &b.uy)) / scale
+}
+
+#[test]
+fn stokes_capacitance_and_sparse_agree() {
+    // the two obstacle backends are independent solves of the same system (Woodbury on the
+    // Fourier solve; sparse Cholesky of the assembled 2-D operator with refinement)
+    let study_wall = |l: usize, lx: usize, eta: f64| {
+        // two half-disc asperities sunk into the walls (the yielding study's rough walls), chi
+        // graded like the engine's penalty at the body edge
+        let mut o = vec![0.0; l * lx];
+        for (xc, yc) in [(lx as f64 * 0.5, 0.0), (0.0, l as f64)] {
+            for r in 0..l {
+                for c in 0..lx {
+                    let dx = (c as f64 + 0.5 - xc)
+                        .abs()
+                        .min(lx as f64 - (c as f64 + 0.5 - xc).abs());
+                    let rr = (dx * dx + (r as f64 + 0.5 - yc).powi(2)).sqrt();
+                    o[r * lx + c] += 100.0 * eta * (8.0 - rr).clamp(0.0, 1.0);
+                }
+            }
+        }
+        o
+    };
+    type Case = (&'static str, usize, usize, f64, f64, Vec<f64>);
+    let cases: Vec<Case> = vec![
+        (
+            "disc chi=50",
+            24,
+            40,
+            0.8,
+            0.0,
+            disc(24, 40, 16.0, 10.8, 4.5, 50.0),
+        ),
+        (
+            "disc chi=50 + friction",
+            24,
+            40,
+            0.8,
+            0.03,
+            disc(24, 40, 16.0, 10.8, 4.5, 50.0),
+        ),
+        (
+            "disc chi=1e4",
+            64,
+            128,
+            1.0,
+            0.0,
+            disc(64, 128, 64.0, 32.0, 8.0, 1e4),
+        ),
+        (
+            "study's walls",
+            64,
+            96,
+            680.0,
+            0.0,
+            study_wall(64, 96, 680.0),
+        ),
+        (
+            "odd grid",
+            17,
+            23,
+            1.3,
+            0.0,
+            disc(17, 23, 11.0, 3.0, 3.5, 20.0),
+        ),
+    ];
+    for (name, l, lx, eta, gamma, chi) in cases {
+        let mut a = StokesSolver::new(l, lx, eta, gamma, Some(&chi)).unwrap();
+        let mut b =
+            StokesSolver::with_method(l, lx, eta, gamma, Some(&chi), Method::Sparse).unwrap();
+        assert_eq!(
+            (a.backend(), b.backend()),
+            ("capacitance", "sparse"),
+            "{name}"
+        );
+        let (fx, fy) = random_forces(l, lx, 11);
+        let g = 0.2 * eta / (l * l) as f64;
+        let (fa, fb) = (solve(&mut a, &fx, &fy, g), solve(&mut b, &fx, &fy, g));
+        let d = max_rel_diff(&fa, &fb);
+        let e = a.energy(&fx, &fy, g, &fa);
+        let rel = (e.power - e.viscous - e.friction - e.obstacle).abs() / e.power.abs();
+        let k = a.cap.as_ref().map_or(0, |c| c.faces.len());
+        println!(
+            "{name}: {k} obstacle faces, capacitance vs sparse max|Δu|/max|u| = {d:.1e}, \
+             energy identity {rel:.1e}, max|div u| {:.1e}",
+            fa.max_divergence()
+        );
+        assert!(d <= 1e-11, "{name}: {d}");
+        assert!(rel <= 1e-11, "{name}: {rel}");
+        assert!(fa.max_divergence() <= 1e-12, "{name}");
+        // a second solve with other forces reuses the factor (nothing left over from the first)
+        let (fx2, fy2) = random_forces(l, lx, 12);
+        let (fa2, fb2) = (
+            solve(&mut a, &fx2, &fy2, 0.0),
+            solve(&mut b, &fx2, &fy2, 0.0),
+        );
+        assert!(max_rel_diff(&fa2, &fb2) <= 1e-11, "{name}: second solve");
+        // and the correction matters: the obstacle-free solve differs
+        let mut c = StokesSolver::new(l, lx, eta, gamma, None).unwrap();
+        assert!(
+            max_rel_diff(&solve(&mut c, &fx, &fy, g), &fa) > 1e-3,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn stokes_many_obstacle_faces_take_the_sparse_backend() {
+    // half the channel an obstacle: ~2 L Lx / 2 faces, beyond the capacitance limit
+    let (l, lx) = (48usize, 64usize);
+    let mut chi = vec![0.0; l * lx];
+    chi[..l * lx / 2].fill(10.0);
+    let s = StokesSolver::new(l, lx, 1.0, 0.0, Some(&chi)).unwrap();
+    assert_eq!(s.backend(), "sparse");
+    let small = disc(l, lx, 20.0, 20.0, 5.0, 10.0);
+    let s = StokesSolver::new(l, lx, 1.0, 0.0, Some(&small)).unwrap();
+    assert_eq!(s.backend(), "capacitance");
+    assert_eq!(
+        StokesSolver::new(l, lx, 1.0, 0.0, None).unwrap().backend(),
+        "fourier"
+    );
 }
 
 #[test]
