@@ -47,8 +47,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   driven afresh at Pe d = 0.2, 0.8, 3.2 beside its Pe = 0 continuation (section 8.4);
 * stage6b_aged_phi0.9_s0.toml: the same from stage 4's placement-0 Pe d = 0.2 run at t = 2.4e6
   (stopped there), at Pe d = 0.8, 3.2 and Pe = 0;
-* stage7_age_phi0.9_s<1,2>.toml: the aged protocol (section 8.5): stage 5's placement-1, -2
-  controls aged at Pe = 0 to 4.5e6 after placing (stage 4's placement-0 control's age);
+* stage7_age_phi0.9_s<1,2>.toml, stage7b_age_phi0.9_s<1,2>.toml: the aged protocol (section
+  8.5): stage 5's placement-1, -2 controls aged at Pe = 0 to 3.5e6, then to 4.5e6 after placing
+  (stage 4's placement-0 control's age);
 * stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
 * stage9_creep_phi0.9_s0_Pe<Pe>.toml: stage 8's placement-0 points at Pe d <= 0.8 and its control
   continued 8e5 at the same drive from their own final states (the decaying creep);
@@ -97,7 +98,8 @@ T_STAGE3 = 4000000  # stage 3: the small drives to a strain of order 0.1-0.6
 T_PIN = 200000  # stage 3d: an arrested state continued under other numerics
 T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0.2 arrested
 T_AGED = 200000  # stage 6: the aged packing's flow curve
-T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from t = 9e5 to 3.5e6 after relaxing
+T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from 9e5 to 3.5e6 after placing
+T_AGE7B = 1000000  # stage 7b: and on to 4.5e6, placement 0's age (stage 4's control)
 T_CREEP = 800000  # stage 9: stage 8's placement-0 points continued (their creep decays)
 T_BRACKET = 800000  # stage 10: Pe d = 0.4 from the three aged states, beside its control
 
@@ -348,8 +350,9 @@ def main() -> None:
     names.append("stage6b_aged_phi0.9_s0")
     # stage 7 (docs/yielding.md, section 8.5): the aged protocol. Placements 1 and 2 aged at
     # Pe = 0 from stage 5's controls (t = 4e5 after the 5e5 relaxation, their final states copied
-    # to runs/_kept/ by stage7.sh) for T_AGE7, to a total age of 4e6 + 5e5 after placing, that of
-    # stage 4's placement-0 control (whose anisotropy and creep ended at 2.5-2.8e6 of age)
+    # to runs/_kept/ by stage7.sh) for T_AGE7 (to 3.5e6 after placing), then (stage 7b, from
+    # stage 7's final state) T_AGE7B more: 4.5e6 after placing, the age of stage 4's placement-0
+    # control (whose anisotropy and creep ended at 2.5-2.8e6 of age)
     for s in SEEDS[1:]:
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
                  **scenes.rough_scene(0.9, s))
@@ -362,6 +365,15 @@ def main() -> None:
               f"stage 7: stage 5's placement-{s} control (t = 4e5 after the 5e5 relaxation) aged "
               f"{T_AGE7:.1e} more at Pe = 0")
         names.append(n)
+        b["t_sim"] = T_AGE7B
+        n = f"stage7b_age_phi0.9_s{s}"
+        write(od, n, f"stage7b_age_phi0.9/s{s}",
+              {"base": b, "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                                    "start_from": f"studies/yielding/runs/_kept/stage7_phi0.9_"
+                                                  f"s{s}_aged.bin"}},
+              f"stage 7b: stage 7's placement-{s} state (3.5e6 after placing) aged {T_AGE7B:.1e} "
+              f"more at Pe = 0, to 4.5e6")
+        names.append(n)
     # stage 8: stage 5's points (Pe d = 0.05, 0.2 for 4e5, 0.8, 3.2 for 2e5, the Pe = 0
     # control) from the three aged states (placement 0: stage 4's control at 4e6 + 1)
     for s in SEEDS:
@@ -369,7 +381,7 @@ def main() -> None:
                  **scenes.rough_scene(0.9, s))
         b["t_relax"] = 0
         start = ("stage4_phi0.9_s0_ctrl_final.bin" if s == 0
-                 else f"stage7_phi0.9_s{s}_aged.bin")
+                 else f"stage7b_phi0.9_s{s}_aged.bin")
         n = f"stage8_aged_phi0.9_s{s}"
         write(od, n, f"stage8_aged_phi0.9/s{s}",
               {"base": b, "points": stages[2],
@@ -404,7 +416,7 @@ def main() -> None:
                  **scenes.rough_scene(0.9, s))
         b["t_relax"] = 0
         start = ("stage4_phi0.9_s0_ctrl_final.bin" if s == 0
-                 else f"stage7_phi0.9_s{s}_aged.bin")
+                 else f"stage7b_phi0.9_s{s}_aged.bin")
         n = f"stage10_bracket_phi0.9_s{s}"
         write(od, n, f"stage10_bracket_phi0.9/s{s}",
               {"base": b, "points": [{"t_sim": T_BRACKET, "Pe": [0.0, pe_of(0.4, 0.5)]}],
