@@ -12,6 +12,15 @@ run and its Pe = 0 control from the same relaxed state, over blocks of 5e4 of fl
     python studies/yielding/aging.py --out studies/yielding/results/fixed \
         > studies/yielding/results/fixed/aging.md      # + docs/figures/yielding_stage4_aging.png
 
+With ``--rest``: the Pe = 0 histories of the three placements on the aged protocol (section
+8.5), the same blocks against the age since placing: placement 0 is stage 4's control (from the
+5e5 relaxation on), placements 1 and 2 stage 5's control, then stage 7 and 7b (each continued
+from the one before; clocks restart, so the ages are shifted by each earlier run's t_sim + 1):
+``V`` (mean mobile v_x, units of V), ``aniso`` and ``area`` as above
+(results/fixed/aging_rest.parquet, docs/figures/yielding_aging_rest.png):
+
+    python studies/yielding/aging.py --rest > studies/yielding/results/fixed/aging_rest.md
+
 Reads a finished run's trajectory.parquet and profiles.parquet, or the parts/ of a run still
 going (its samples so far).
 """
@@ -103,11 +112,81 @@ def plot(b: pl.DataFrame, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+RELAX = 5e5  # the relaxation before stage 4's and stage 5's windows
+
+
+def rest_histories(runs: Path) -> pl.DataFrame:
+    pt = "d=0.5/Pe=0.0/seed={s}/t_sim={t}"
+    chains = {0: [("stage4_rough_stokes_phi0.9/s0", 4e6)],
+              **{s: [(f"stage5_rough_stokes_phi0.9/s{s}", 4e5), (f"stage7_age_phi0.9/s{s}", 2.6e6),
+                     (f"stage7b_age_phi0.9/s{s}", 1e6)] for s in (1, 2)}}
+    rows = []
+    for s, chain in chains.items():
+        age0 = RELAX
+        for fam, t_sim in chain:
+            run = runs / fam / pt.format(s=s, t=t_sim)
+            if not (run / "config.toml").is_file():
+                break
+            cfg = rustdrops.Config.load(run / "config.toml")
+            try:
+                a = series(run)
+            except ValueError:  # no samples yet
+                break
+            v_unit = cfg.M * cfg.eps / cfg.L
+            for lo in np.arange(0.0, a["t"][-1], BLOCK):
+                m = (a["t"] >= lo) & (a["t"] < lo + BLOCK)
+                rows.append(dict(placement=s, run=fam.split("/")[0], age=age0 + float(lo),
+                                 V=float(a["vx"][m].mean() / v_unit),
+                                 aniso=float(a["aniso"][m].mean()),
+                                 area=float(a["area"][m].mean())))
+            age0 += t_sim + 1.0
+    return pl.DataFrame(rows)
+
+
+def plot_rest(b: pl.DataFrame, path: Path) -> None:
+    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+    for (s,), g in b.group_by(["placement"], maintain_order=True):
+        t = g["age"].to_numpy() / 1e6 + BLOCK / 2e6
+        ax[0].plot(t, g["V"], lw=0.8, label=f"placement {s}")
+        ax[1].plot(t, g["aniso"], lw=0.8, label=f"placement {s}")
+    ax[0].axhline(0.0, color="k", lw=0.5)
+    ax[0].set(xlabel="age since placing / 10^6", ylabel="V_par / V at Pe = 0, blocks of 5e4")
+    ax[1].set(xlabel="age since placing / 10^6", ylabel="mean I_xx - I_yy of the mobile droplets")
+    for a in ax:
+        a.legend(fontsize=7)
+    fig.suptitle("the aged protocol: the three placements at Pe = 0 (rough walls, Phi = 0.9, "
+                 "d = 0.5)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
     ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
+    ap.add_argument("--rest", action="store_true",
+                    help="the three placements' Pe = 0 histories on the aged protocol")
     a = ap.parse_args()
+    if a.rest:
+        b = rest_histories(Path(a.runs))
+        Path(a.out).mkdir(parents=True, exist_ok=True)
+        b.write_parquet(Path(a.out) / "aging_rest.parquet")
+        plot_rest(b, DOCS / "yielding_aging_rest.png")
+        late = b.filter(pl.col("age") >= pl.col("age").max().over("placement") - 5e5 + BLOCK)
+        with markdown():
+            print("## the aged protocol at Pe = 0: blocks of 5e4, by placement")
+            print(b.group_by("placement").agg(
+                pl.col("age").max().alias("age_last"),
+                pl.col("aniso").first().alias("aniso_first"),
+                pl.col("aniso").last().alias("aniso_last")).sort("placement"))
+            print("\n## the last 5e5 of each placement's history")
+            print(late.group_by("placement").agg(pl.col("V").mean(), pl.col("V").abs().max()
+                                                 .alias("max_abs_V"), pl.col("aniso").mean())
+                  .sort("placement"))
+            print("\n## every block")
+            print(b)
+        return
     root = Path(a.runs) / "stage4_rough_stokes_phi0.9" / "s0" / "d=0.5"
     point = root / "Pe=0.4/seed=0/t_sim=4000000.0"
     control = root / "Pe=0.0/seed=0/t_sim=4000000.0"

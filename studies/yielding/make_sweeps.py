@@ -52,8 +52,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   (stage 4's placement-0 control's age);
 * stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
 * stage9_creep_phi0.9_s0_Pe<Pe>.toml: stage 8's placement-0 points at Pe d <= 0.8 and its control
-  continued 8e5 at the same drive from their own final states (the decaying creep);
-* stage10_bracket_phi0.9_s<seed>.toml: Pe d = 0.4 and its control for 8e5 from the three aged
+  continued 4e5 at the same drive from their own final states (the decaying creep);
+* stage10_bracket_phi0.9_s<seed>.toml: Pe d = 0.4 and its control for 4e5 from the three aged
   states (the bracket between stage 8's arrest at 0.2 and flow at 3.2);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
@@ -100,8 +100,8 @@ T_STAGE3B = 1000000  # stage 3b: Pe d = 0.8 past the strain at which stage 3's 0
 T_AGED = 200000  # stage 6: the aged packing's flow curve
 T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from 9e5 to 3.5e6 after placing
 T_AGE7B = 1000000  # stage 7b: and on to 4.5e6, placement 0's age (stage 4's control)
-T_CREEP = 800000  # stage 9: stage 8's placement-0 points continued (their creep decays)
-T_BRACKET = 800000  # stage 10: Pe d = 0.4 from the three aged states, beside its control
+T_CREEP = 400000  # stage 9: stage 8's placement-0 points continued (their creep decays)
+T_BRACKET = 400000  # stage 10: Pe d = 0.4 from the three aged states, beside its control
 
 
 def t_sim(ped: float) -> int:

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Stage 9 of the yielding study (docs/yielding.md, section 8.5): stage 8's placement-0 points
-# at Pe d = 0.05, 0.2, 0.8 and the control continued 8e5 from their own final states, in two
+# at Pe d = 0.05, 0.2, 0.8 and the control continued 4e5 from their own final states, in two
 # lanes, after stage7.sh has finished (it waits for it):
 #   RUSTDROPS=.venv/bin/rustdrops nohup bash studies/yielding/stage9.sh &   # logs/stage9_*.log
 set -uo pipefail
