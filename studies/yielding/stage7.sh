@@ -2,8 +2,11 @@
 # Stages 7 and 8 of the yielding study (docs/yielding.md, section 8.5), the aged protocol:
 # stage 8's flow-curve points from placement 0's aged control (states/, t = 4e6 + 1) on both
 # cores, then one lane per placement 1, 2: stage 7 ages stage 5's control (t = 4e5) at Pe = 0
-# for 2.6e6 more, its final state is kept in runs/_kept/ and states/, stage 8 drives it:
+# for 2.6e6 more and its final state is kept in runs/_kept/ (and states/); stage7b.sh goes on
+# from there (1e6 more, then stage 8 for placements 1, 2, then stages 9 and 10):
 #   RUSTDROPS=.venv/bin/rustdrops nohup bash studies/yielding/stage7.sh &   # logs/stage7*.log
+# (as run on 2026-12-21 this script also called stage 8 for placements 1, 2 after stage 7; those
+# calls failed by design, their start state being stage 7b's: logs/stage7_s*.log)
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 . studies/yielding/lanes.sh
@@ -22,7 +25,7 @@ aged() {
     local s=$1
     lane "stage7_s$s" "stage7_age_phi0.9_s$s"
     cp "studies/yielding/runs/stage7_age_phi0.9/s$s/d=0.5/Pe=0.0/seed=$s/t_sim=2600000.0/final_state.bin" \
-        "$K/stage7_phi0.9_s${s}_aged.bin" && lane "stage7_s$s" "stage8_aged_phi0.9_s$s"
+        "$K/stage7_phi0.9_s${s}_aged.bin"
 }
 aged 1 &
 aged 2 &
