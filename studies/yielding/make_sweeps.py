@@ -51,7 +51,7 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   8.5): stage 5's placement-1, -2 controls aged at Pe = 0 to 3.5e6, then to 4.5e6 after placing
   (stage 4's placement-0 control's age);
 * stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
-* stage9_creep_phi0.9_s0_Pe<Pe>.toml: stage 8's placement-0 points at Pe d <= 0.8 and its control
+* stage9_creep_phi0.9_s<seed>_Pe<Pe>.toml: stage 8's points at Pe d <= 0.8 and the control
   continued 4e5 at the same drive from their own final states (the decaying creep);
 * stage10_bracket_phi0.9_s<seed>.toml: Pe d = 0.4 and its control for 4e5 from the three aged
   states (the bracket between stage 8's arrest at 0.2 and flow at 3.2);
@@ -390,24 +390,26 @@ def main() -> None:
               f"stage 8: stage 5's flow-curve points and control from placement {s} aged at "
               f"Pe = 0 to 4.5e6 after placing")
         names.append(n)
-    # stage 9: stage 8's placement-0 points, whose drive-driven velocity at Pe d <= 0.8 decays
-    # through the whole window (creep of the aged solid, proportional to the drive), continued
-    # T_CREEP at the same drive from each point's own final state (stage9.sh copies them into
-    # runs/_kept/): does the creep stop, or settle to a steady flow?
-    b = base(num, "stokes", seed=0, packing_fraction=0.9, d=0.5, **scenes.rough_scene(0.9, 0))
-    b["t_relax"] = 0
-    for ped, ts in ((0.0, T_STAGE2_LONG), (0.05, T_STAGE2_LONG), (0.2, T_STAGE2_LONG),
-                    (0.8, T_STAGE2_SHORT)):
-        pe = pe_of(ped, 0.5)
-        n = f"stage9_creep_phi0.9_s0_Pe{pe}"
-        write(od, n, "stage9_creep_phi0.9/s0",
-              {"base": {**b, "Pe": pe, "t_sim": T_CREEP},
-               "sweep": {"layout": LAYOUT, "keep_final_state": True,
-                         "start_from": f"studies/yielding/runs/_kept/stage8_phi0.9_s0_Pe{pe}"
-                                       f"_final.bin"}},
-              f"stage 9: stage 8's placement-0 point at Pe d = {ped} (t_sim = {ts:.0e} from the "
-              f"aged state) continued {T_CREEP:.0e} at the same drive")
-        names.append(n)
+    # stage 9: stage 8's points, whose drive-driven velocity at Pe d <= 0.8 decays through the
+    # whole window (creep of the aged solid, proportional to the drive), continued T_CREEP at
+    # the same drive from each point's own final state (stage9.sh copies them into
+    # runs/_kept/), with the control likewise: does the creep stop, or settle to a flow?
+    for s in SEEDS:
+        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
+                 **scenes.rough_scene(0.9, s))
+        b["t_relax"] = 0
+        for ped, ts in ((0.0, T_STAGE2_LONG), (0.05, T_STAGE2_LONG), (0.2, T_STAGE2_LONG),
+                        (0.8, T_STAGE2_SHORT)):
+            pe = pe_of(ped, 0.5)
+            n = f"stage9_creep_phi0.9_s{s}_Pe{pe}"
+            write(od, n, f"stage9_creep_phi0.9/s{s}",
+                  {"base": {**b, "Pe": pe, "t_sim": T_CREEP},
+                   "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                             "start_from": f"studies/yielding/runs/_kept/stage8_phi0.9_s{s}_"
+                                           f"Pe{pe}_final.bin"}},
+                  f"stage 9: stage 8's placement-{s} point at Pe d = {ped} (t_sim = {ts:.0e} "
+                  f"from the aged state) continued {T_CREEP:.0e} at the same drive")
+            names.append(n)
     # stage 10: stage 8 found the aged packings creeping to rest at Pe d <= 0.2 and flowing at
     # 3.2 (0.8 in between): Pe d = 0.4 (the paper's Pe*d = 0.39) from the same three aged
     # states for T_BRACKET, beside a Pe = 0 control over the same window in the same sweep
