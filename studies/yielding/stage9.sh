@@ -15,7 +15,8 @@ for s in 0 1 2; do
         cp -n "$R/Pe=$pt/final_state.bin" "$K/stage8_phi0.9_s${s}_Pe${pt%%/*}_final.bin"
     done
 done
-lane stage9_a stage9_creep_phi0.9_s{0,1,2}_Pe0.1 stage9_creep_phi0.9_s{0,1}_Pe0.0 &
+lane stage9_a stage9_creep_phi0.9_s{0,1,2}_Pe0.1 stage9_creep_phi0.9_s{0,1}_Pe0.0 \
+    stage9_creep_phi0.9_s2_Pe1.6 &
 lane stage9_b stage9_creep_phi0.9_s{0,1,2}_Pe0.4 stage9_creep_phi0.9_s2_Pe0.0 \
-    stage9_creep_phi0.9_s{0,1,2}_Pe1.6 &
+    stage9_creep_phi0.9_s{0,1}_Pe1.6 &
 wait
