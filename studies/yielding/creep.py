@@ -1,6 +1,6 @@
 """The aged packings under a drive (docs/yielding.md, section 8.5): stage 8's points from the
-three placements aged at Pe = 0 (and stage 9's continuation of placement 0), over blocks of
-BLOCK of flow time since the drive started:
+three placements aged at Pe = 0, stage 9's continuation of each and stage 10's Pe d = 1.6, over
+blocks of BLOCK of flow time since the drive started:
 
 * ``mob``: the drive-driven velocity (the point's mean mobile-droplet v_x minus its own sweep's
   Pe = 0 control over the same block, units of V) over Pe: 1 for droplets carried at the
@@ -11,8 +11,8 @@ BLOCK of flow time since the drive started:
 Table per (placement, Pe d): the first and the last block's mobility, their ratio, the
 displacement at the end, and ``alpha``: the local exponent of mob ~ t^-alpha over the last half
 of the blocks (0: steady flow; a solid creeping to rest decays ever faster). Stage 9 continues
-placement 0 from each point's own final state, so its blocks follow stage 8's (the clocks
-restart: its t is shifted by stage 8's t_sim + 1).
+each point from its own final state, so its blocks follow stage 8's (the clocks restart: its t
+is shifted by stage 8's t_sim + 1).
 
     python studies/yielding/creep.py > studies/yielding/results/fixed/creep.md
         # + results/fixed/creep.parquet, docs/figures/yielding_creep.png
@@ -75,8 +75,7 @@ def series(runs: Path) -> pl.DataFrame:
         first = runs_of(runs / "stage8_aged_phi0.9" / f"s{s}")
         if 0.0 not in first:
             continue
-        later = {} if s else {pe: d for pe, d in runs_of(runs / "stage9_creep_phi0.9" / "s0")
-                              .items()}
+        later = runs_of(runs / "stage9_creep_phi0.9" / f"s{s}")
         for pe, d in first.items():
             if pe == 0.0 or not (d / "config.toml").is_file():
                 continue
@@ -87,6 +86,17 @@ def series(runs: Path) -> pl.DataFrame:
                     b += blocks(later[pe], later[0.0], t0)
             except (ValueError, FileNotFoundError):
                 continue  # a run with no samples yet
+            for r in b:
+                rows.append(dict(placement=s, Pe=pe, Pe_d=round(pe * 0.5, 4), **r))
+        # stage 10: Pe d = 1.6 from the same aged state, beside its own control
+        br = runs_of(runs / "stage10_bracket_phi0.9" / f"s{s}")
+        for pe, d in br.items():
+            if pe == 0.0 or 0.0 not in br:
+                continue
+            try:
+                b = blocks(d, br[0.0], 0.0)
+            except (ValueError, FileNotFoundError):
+                continue
             for r in b:
                 rows.append(dict(placement=s, Pe=pe, Pe_d=round(pe * 0.5, 4), **r))
     return pl.DataFrame(rows)
@@ -111,7 +121,7 @@ def summary(b: pl.DataFrame, v_unit_t: float) -> pl.DataFrame:
 
 def plot(b: pl.DataFrame, path: Path) -> None:
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    colours = {0.05: "C0", 0.2: "C1", 0.8: "C2", 3.2: "C3"}
+    colours = {0.05: "C0", 0.2: "C1", 0.8: "C2", 1.6: "C4", 3.2: "C3"}
     for (s, ped), g in b.group_by(["placement", "Pe_d"], maintain_order=True):
         g = g.sort("t_lo")
         ls = ["-", "--", ":"][s]
@@ -128,7 +138,7 @@ def plot(b: pl.DataFrame, path: Path) -> None:
     for a in ax:
         a.legend(fontsize=7)
     fig.suptitle("aged packings (Pe = 0 to 4.5e6 after placing), rough walls, Phi = 0.9, "
-                 "d = 0.5: stages 8 and 9", fontsize=9)
+                 "d = 0.5: stages 8-10", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -150,7 +160,7 @@ def main() -> None:
     s = summary(b, cfg.M * cfg.eps / cfg.L)
     plot(b, DOCS / "yielding_creep.png")
     with markdown():
-        print(f"## aged packings under a drive: blocks of {BLOCK:.1e} (stages 8, 9)")
+        print(f"## aged packings under a drive: blocks of {BLOCK:.1e} (stages 8-10)")
         print(s)
 
 

@@ -53,8 +53,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage8_aged_phi0.9_s<seed>.toml: stage 5's points and control from the three aged states;
 * stage9_creep_phi0.9_s<seed>_Pe<Pe>.toml: stage 8's points at Pe d <= 0.8 and the control
   continued 4e5 at the same drive from their own final states (the decaying creep);
-* stage10_bracket_phi0.9_s<seed>.toml: Pe d = 0.4 and its control for 4e5 from the three aged
-  states (the bracket between stage 8's arrest at 0.2 and flow at 3.2);
+* stage10_bracket_phi0.9_s<seed>.toml: Pe d = 1.6 and its control for 4e5 from the three aged
+  states (between stage 8's linear creep at 0.8 and flow at 3.2);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -101,7 +101,7 @@ T_AGED = 200000  # stage 6: the aged packing's flow curve
 T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from 9e5 to 3.5e6 after placing
 T_AGE7B = 1000000  # stage 7b: and on to 4.5e6, placement 0's age (stage 4's control)
 T_CREEP = 400000  # stage 9: stage 8's placement-0 points continued (their creep decays)
-T_BRACKET = 400000  # stage 10: Pe d = 0.4 from the three aged states, beside its control
+T_BRACKET = 400000  # stage 10: Pe d = 1.6 from the three aged states, beside its control
 
 
 def t_sim(ped: float) -> int:
@@ -410,9 +410,10 @@ def main() -> None:
                   f"stage 9: stage 8's placement-{s} point at Pe d = {ped} (t_sim = {ts:.0e} "
                   f"from the aged state) continued {T_CREEP:.0e} at the same drive")
             names.append(n)
-    # stage 10: stage 8 found the aged packings creeping to rest at Pe d <= 0.2 and flowing at
-    # 3.2 (0.8 in between): Pe d = 0.4 (the paper's Pe*d = 0.39) from the same three aged
-    # states for T_BRACKET, beside a Pe = 0 control over the same window in the same sweep
+    # stage 10: stage 8 found the aged packings' mobility the same decaying function of time
+    # at Pe d = 0.05, 0.2 and 0.8 (a linear solid's creep) and levelling off at 3.2 (flow):
+    # Pe d = 1.6 in between, from the same three aged states for T_BRACKET, beside a Pe = 0
+    # control over the same window in the same sweep
     for s in SEEDS:
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
                  **scenes.rough_scene(0.9, s))
@@ -421,10 +422,10 @@ def main() -> None:
                  else f"stage7b_phi0.9_s{s}_aged.bin")
         n = f"stage10_bracket_phi0.9_s{s}"
         write(od, n, f"stage10_bracket_phi0.9/s{s}",
-              {"base": b, "points": [{"t_sim": T_BRACKET, "Pe": [0.0, pe_of(0.4, 0.5)]}],
+              {"base": b, "points": [{"t_sim": T_BRACKET, "Pe": [0.0, pe_of(1.6, 0.5)]}],
                "sweep": {"layout": LAYOUT, "keep_final_state": True,
                          "start_from": f"studies/yielding/runs/_kept/{start}"}},
-              f"stage 10: Pe d = 0.4 and its Pe = 0 control for {T_BRACKET:.0e} from placement "
+              f"stage 10: Pe d = 1.6 and its Pe = 0 control for {T_BRACKET:.0e} from placement "
               f"{s} aged at Pe = 0 to 4.5e6 after placing")
         names.append(n)
     # stage 2 at jamming (docs/yielding.md, section 8.2): nominal Phi = 1.0 is effectively 0.83

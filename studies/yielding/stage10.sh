@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Stage 10 of the yielding study (docs/yielding.md, section 8.5): Pe d = 0.4 and its control
+# Stage 10 of the yielding study (docs/yielding.md, section 8.5): Pe d = 1.6 and its control
 # from the three aged states, after stage9.sh has finished (it waits for it), each sweep on two
 # workers (its two points):
 #   RUSTDROPS=.venv/bin/rustdrops nohup bash studies/yielding/stage10.sh &  # logs/stage10.log
