@@ -10,12 +10,17 @@ solve after it (median of three timed_solve calls of `repeat` solves each, one t
 ratio, the agreement of the two solutions (max|du| / max|u|), and one phase-field step of the
 rough scene for scale. The rough walls' chi is the engine's (flow.rs: 100 eta max(phi - 0.1
 phi0, 0) / phi0 summed over the frozen droplets' fields). About a minute.
+
+With ``--engine T``: the wall time of relaxing the rough scene for T time units (one thread,
+the flow solved every 13 steps, as the study runs), to run once per build, e.g. against 0.2.0
+through PYTHONPATH=DIR holding a copy of python/rustdrops with that build's extension.
 """
 
 from __future__ import annotations
 
 import platform
 import statistics
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -79,7 +84,23 @@ def step_seconds(sim: rustdrops.Simulation, steps: int = 26) -> float:
     return statistics.median(ts)
 
 
+def engine_seconds(t: float) -> None:
+    b = tomllib.loads(SCENE.read_text())["base"]
+    b.update(t_relax=t, t_sim=0, Pe=0.4, threads=1)
+    for k in ("overlap_every", "snapshot_every"):
+        b.pop(k, None)
+    sim = rustdrops.Simulation(rustdrops.Config(**b))
+    t0 = time.perf_counter()
+    sim.relax()
+    wall = time.perf_counter() - t0
+    print(f"# {rustdrops.__file__}: relaxing the rough scene {t:g} time units took {wall:.2f} s "
+          f"({t / wall:.0f} time units / s, one thread, setup and factorisation included)")
+
+
 def main() -> None:
+    if len(sys.argv) > 2 and sys.argv[1] == "--engine":
+        engine_seconds(float(sys.argv[2]))
+        return
     print(f"# obstacle_solver.py  rustdrops {rustdrops.__version__}  "
           f"{time.strftime('%Y-%m-%d %H:%M')}  {platform.machine()}")
     sim, chi_rough, eta = rough_scene()
