@@ -152,10 +152,15 @@ def plot_rest(b: pl.DataFrame, path: Path) -> None:
     ax[0].axhline(0.0, color="k", lw=0.5)
     ax[0].set(xlabel="age since placing / 10^6", ylabel="V_par / V at Pe = 0, blocks of 5e4")
     ax[1].set(xlabel="age since placing / 10^6", ylabel="mean I_xx - I_yy of the mobile droplets")
+    finish(fig, ax, "the aged protocol: the three placements at Pe = 0 (rough walls, Phi = 0.9, "
+           "d = 0.5)", path)
+
+
+def finish(fig: plt.Figure, ax, title: str, path: Path) -> None:
+    """Legends, the title, and the figure written to path."""
     for a in ax:
         a.legend(fontsize=7)
-    fig.suptitle("the aged protocol: the three placements at Pe = 0 (rough walls, Phi = 0.9, "
-                 "d = 0.5)", fontsize=9)
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

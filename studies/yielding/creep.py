@@ -32,7 +32,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import polars as pl
 import rustdrops
-from aging import _read
+from aging import _read, finish
 from analyse import markdown
 
 HERE = Path(__file__).parent
@@ -135,13 +135,8 @@ def plot(b: pl.DataFrame, path: Path) -> None:
     ax[1].axhline(0, color="k", lw=0.5)
     ax[1].set(xlabel="flow time since the drive started / 10^6", ylabel="mobility",
               title=f"blocks of {BLOCK:.1e}")
-    for a in ax:
-        a.legend(fontsize=7)
-    fig.suptitle("aged packings (Pe = 0 to 4.5e6 after placing), rough walls, Phi = 0.9, "
-                 "d = 0.5: stages 8-10", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    finish(fig, ax, "aged packings (Pe = 0 to 4.5e6 after placing), rough walls, Phi = 0.9, "
+           "d = 0.5: stages 8-10", path)
 
 
 def main() -> None:

@@ -376,12 +376,17 @@ def main() -> None:
         names.append(n)
     # stage 8: stage 5's points (Pe d = 0.05, 0.2 for 4e5, 0.8, 3.2 for 2e5, the Pe = 0
     # control) from the three aged states (placement 0: stage 4's control at 4e6 + 1)
-    for s in SEEDS:
+    def aged(s: int) -> tuple[dict, str]:
+        """The base of a run from placement s's aged state, and that state's --start-from."""
         b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
                  **scenes.rough_scene(0.9, s))
         b["t_relax"] = 0
         start = ("stage4_phi0.9_s0_ctrl_final.bin" if s == 0
                  else f"stage7b_phi0.9_s{s}_aged.bin")
+        return b, start
+
+    for s in SEEDS:
+        b, start = aged(s)
         n = f"stage8_aged_phi0.9_s{s}"
         write(od, n, f"stage8_aged_phi0.9/s{s}",
               {"base": b, "points": stages[2],
@@ -395,9 +400,7 @@ def main() -> None:
     # the same drive from each point's own final state (stage9.sh copies them into
     # runs/_kept/), with the control likewise: does the creep stop, or settle to a flow?
     for s in SEEDS:
-        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
-                 **scenes.rough_scene(0.9, s))
-        b["t_relax"] = 0
+        b, _ = aged(s)
         for ped, ts in ((0.0, T_STAGE2_LONG), (0.05, T_STAGE2_LONG), (0.2, T_STAGE2_LONG),
                         (0.8, T_STAGE2_SHORT)):
             pe = pe_of(ped, 0.5)
@@ -415,11 +418,7 @@ def main() -> None:
     # Pe d = 1.6 in between, from the same three aged states for T_BRACKET, beside a Pe = 0
     # control over the same window in the same sweep
     for s in SEEDS:
-        b = base(num, "stokes", seed=s, packing_fraction=0.9, d=0.5,
-                 **scenes.rough_scene(0.9, s))
-        b["t_relax"] = 0
-        start = ("stage4_phi0.9_s0_ctrl_final.bin" if s == 0
-                 else f"stage7b_phi0.9_s{s}_aged.bin")
+        b, start = aged(s)
         n = f"stage10_bracket_phi0.9_s{s}"
         write(od, n, f"stage10_bracket_phi0.9/s{s}",
               {"base": b, "points": [{"t_sim": T_BRACKET, "Pe": [0.0, pe_of(1.6, 0.5)]}],
