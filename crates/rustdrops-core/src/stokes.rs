@@ -52,7 +52,7 @@
 //! evaluated through the velocity, `Cᵀ(W(f + G x̂) − M Cψ)` (without it the ψ error is ~1e-10 of
 //! max|ψ| at L = 48; with it 1e-15, measured in `stokes_fourier_and_sparse_agree`). The two
 //! obstacle backends agree to ~1e-12 of the flow (`stokes_capacitance_and_sparse_agree`); the
-//! capacitance one is about 8x faster per solve on the study's rough walls
+//! capacitance one is 17x faster per solve on the study's rough walls
 //! (benchmarks/stokes_obstacle.py).
 
 use std::sync::Arc;
