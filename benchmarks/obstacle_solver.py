@@ -33,12 +33,17 @@ from rustdrops.observers import PHI0
 SCENE = Path(__file__).parent.parent / "studies/yielding/stage5_rough_stokes_phi0.9_s0.toml"
 
 
-def rough_scene() -> tuple[rustdrops.Simulation, np.ndarray, float]:
+def scene_config(t_relax: float) -> rustdrops.Config:
+    """The study's rough scene, relaxing t_relax, one thread, no overlap profiles or snapshots."""
     b = tomllib.loads(SCENE.read_text())["base"]
-    b.update(t_relax=0, t_sim=0, Pe=0.4, threads=1)
+    b.update(t_relax=t_relax, t_sim=0, Pe=0.4, threads=1)
     for k in ("overlap_every", "snapshot_every"):
         b.pop(k, None)
-    cfg = rustdrops.Config(**b)
+    return rustdrops.Config(**b)
+
+
+def rough_scene() -> tuple[rustdrops.Simulation, np.ndarray, float]:
+    cfg = scene_config(0.0)
     sim = rustdrops.Simulation(cfg)
     chi = np.zeros((cfg.L, cfg.Lx or cfg.L))
     for i, fz in enumerate(sim.frozen()):
@@ -85,11 +90,7 @@ def step_seconds(sim: rustdrops.Simulation, steps: int = 26) -> float:
 
 
 def engine_seconds(t: float) -> None:
-    b = tomllib.loads(SCENE.read_text())["base"]
-    b.update(t_relax=t, t_sim=0, Pe=0.4, threads=1)
-    for k in ("overlap_every", "snapshot_every"):
-        b.pop(k, None)
-    sim = rustdrops.Simulation(rustdrops.Config(**b))
+    sim = rustdrops.Simulation(scene_config(t))
     t0 = time.perf_counter()
     sim.relax()
     wall = time.perf_counter() - t0

@@ -439,12 +439,12 @@ impl Stokes {
             .fold(0.0, |m, v| m.max(v.abs()))
     }
 
-    /// The body force G of the drive (zero while relaxing).
     /// The linear solver in use ([`crate::stokes::StokesSolver::backend`]).
     pub fn backend(&self) -> &'static str {
         self.solver.backend()
     }
 
+    /// The body force G of the drive (zero while relaxing).
     pub fn drive(&self) -> f64 {
         self.g_on
     }

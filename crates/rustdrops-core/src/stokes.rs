@@ -53,7 +53,7 @@
 //! max|ψ| at L = 48; with it 1e-15, measured in `stokes_fourier_and_sparse_agree`). The two
 //! obstacle backends agree to ~1e-12 of the flow (`stokes_capacitance_and_sparse_agree`); the
 //! capacitance one is 17x faster per solve on the study's rough walls
-//! (benchmarks/stokes_obstacle.py).
+//! (benchmarks/obstacle_solver.py).
 
 use std::sync::Arc;
 
@@ -588,6 +588,15 @@ impl Capacitance {
         }
     }
 
+    /// The obstacle-free solution (into `self.dof`, `self.ubar`) of `values` as forces on the
+    /// obstacle faces (zero elsewhere, G = 0); the force buffers are left zero.
+    fn respond(&mut self, f: &mut Fourier, l: usize, lx: usize, values: &[f64]) {
+        self.set_forces(l, lx, Some(values));
+        f.solve(l, lx, &mut self.dof, false, Some((&self.fx, &self.fy)));
+        f.solve_mean(l, lx, &self.fx, 0.0, &mut self.ubar);
+        self.set_forces(l, lx, None);
+    }
+
     /// Adds the obstacle's correction to the obstacle-free solution (dof, ubar) in place.
     fn correct(&mut self, f: &mut Fourier, l: usize, lx: usize, dof: &mut [f64], ubar: &mut [f64]) {
         let mut g = std::mem::take(&mut self.g);
@@ -602,11 +611,8 @@ impl Capacitance {
             Par::Seq,
             MemStack::new(&mut []),
         );
-        self.set_forces(l, lx, Some(&g));
+        self.respond(f, l, lx, &g);
         self.g = g;
-        f.solve(l, lx, &mut self.dof, false, Some((&self.fx, &self.fy)));
-        f.solve_mean(l, lx, &self.fx, 0.0, &mut self.ubar);
-        self.set_forces(l, lx, None);
         for (d, c) in dof.iter_mut().zip(&self.dof) {
             *d += c;
         }
@@ -815,15 +821,12 @@ impl StokesSolver {
         let mut unit = vec![0.0; k];
         for b in 0..k {
             unit[b] = 1.0;
-            c.set_forces(l, lx, Some(&unit));
+            c.respond(f, l, lx, &unit);
             unit[b] = 0.0;
-            f.solve(l, lx, &mut c.dof, false, Some((&c.fx, &c.fy)));
-            f.solve_mean(l, lx, &c.fx, 0.0, &mut c.ubar);
             for a in 0..k {
                 c.factor[(a, b)] = c.w[a] * c.face_velocity(a, &c.dof, &c.ubar);
             }
         }
-        c.set_forces(l, lx, None);
         for (a, chi_a) in chi.iter().enumerate() {
             for b in 0..a {
                 let m = 0.5 * (c.factor[(a, b)] + c.factor[(b, a)]);
