@@ -55,6 +55,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   continued 4e5 at the same drive from their own final states (the decaying creep);
 * stage10_bracket_phi0.9_s<seed>.toml: Pe d = 1.6 and its control for 4e5 from the three aged
   states (between stage 8's linear creep at 0.8 and flow at 3.2);
+* stage11_age_fss_phi0.9_L<L>_s<seed>.toml, stage12_aged_fss_phi0.9_L<L>_s<seed>.toml: the
+  aged protocol at L = 64, 96 (finite size): each placement relaxed 5e5 and aged at Pe = 0 to
+  4.5e6 after placing, then Pe d = 0.2, 0.8, 1.6 (4e5), 3.2 (2e5) and the control from it;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -102,6 +105,8 @@ T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from 9e5 to 3.5e6 af
 T_AGE7B = 1000000  # stage 7b: and on to 4.5e6, placement 0's age (stage 4's control)
 T_CREEP = 400000  # stage 9: stage 8's placement-0 points continued (their creep decays)
 T_BRACKET = 400000  # stage 10: Pe d = 1.6 from the three aged states, beside its control
+T_AGE11 = 4000000  # stage 11: finite size, after the 5e5 relaxation (4.5e6 after placing)
+FSS_L = (64, 96)
 
 
 def t_sim(ped: float) -> int:
@@ -476,6 +481,35 @@ def main() -> None:
                      "sweep": {"layout": layout}},
           "rough_stokes_phi0.8_s0 at d = 0.5, Pe d = 0.2 and 3.2 with the paper's numerics")
     names.append(n)
+    # stages 11 and 12 (docs/yielding.md, section 8.6): the aged protocol at L = 64, 96 (Lx =
+    # 128, eta = 680 (L/128)^2: the same sigma_w R / sigma at the same Pe d), Phi = 0.9, d = 0.5,
+    # three placements: relaxed T_RELAX2 and aged at Pe = 0 to 4.5e6 after placing (stage 11, the
+    # age of the L = 128 states), then from each aged state (stage11.sh keeps it in runs/_kept/)
+    # Pe d = 0.2, 0.8, 1.6 and the control for T_BRACKET and 3.2 for T_STAGE2_SHORT (stage 12)
+    for L in FSS_L:
+        for s in SEEDS:
+            b = base(num, "stokes", L=L, Lx=128, d=0.5, seed=s, packing_fraction=0.9,
+                     **scenes.rough_scene(0.9, s, L=L, lx=128))
+            tag = f"phi0.9_L{L}_s{s}"
+            n = f"stage11_age_fss_{tag}"
+            write(od, n, f"stage11_age_fss_phi0.9/L{L}/s{s}",
+                  {"base": {**b, "t_relax": T_RELAX2, "t_sim": T_AGE11, "Pe": 0.0},
+                   "sweep": {"layout": ["L", "Pe", "seed", "t_sim"], "keep_final_state": True}},
+                  f"stage 11: finite size, L = {L}, placement {s}, relaxed {T_RELAX2:.0e} and "
+                  f"aged {T_AGE11:.0e} at Pe = 0 (4.5e6 after placing)")
+            names.append(n)
+            n = f"stage12_aged_fss_{tag}"
+            write(od, n, f"stage12_aged_fss_phi0.9/L{L}/s{s}",
+                  {"base": {**b, "t_relax": 0},
+                   "points": [{"t_sim": T_BRACKET,
+                               "Pe": [0.0] + [pe_of(x, 0.5) for x in (0.2, 0.8, 1.6)]},
+                              {"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(3.2, 0.5)]}],
+                   "sweep": {"layout": ["L", "Pe", "seed", "t_sim"], "keep_final_state": True,
+                             "start_from": f"studies/yielding/runs/_kept/stage11_fss_{tag}_"
+                                           "aged.bin"}},
+                  f"stage 12: finite size, L = {L}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 "
+                  "and the control from stage 11's aged state")
+            names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
         for L in (64, 96):
