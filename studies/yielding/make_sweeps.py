@@ -55,6 +55,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   continued 4e5 at the same drive from their own final states (the decaying creep);
 * stage10_bracket_phi0.9_s<seed>.toml: Pe d = 1.6 and its control for 4e5 from the three aged
   states (between stage 8's linear creep at 0.8 and flow at 3.2);
+* stage13_named_phi0.9_s<seed>.toml: the paper's named points at d = 0.5 from the three aged
+  L = 128 states (plug flow);
 * stage11_age_fss_phi0.9_L<L>_s<seed>.toml, stage12_aged_fss_phi0.9_L<L>_s<seed>.toml: the
   aged protocol at L = 64, 96 (finite size): each placement relaxed 5e5 and aged at Pe = 0 to
   4.5e6 after placing, then Pe d = 0.2, 0.8, 1.6 (4e5), 3.2 (2e5) and the control from it;
@@ -105,6 +107,7 @@ T_AGE7 = 2600000  # stage 7: placements 1, 2 aged at Pe = 0 from 9e5 to 3.5e6 af
 T_AGE7B = 1000000  # stage 7b: and on to 4.5e6, placement 0's age (stage 4's control)
 T_CREEP = 400000  # stage 9: stage 8's placement-0 points continued (their creep decays)
 T_BRACKET = 400000  # stage 10: Pe d = 1.6 from the three aged states, beside its control
+T_NAMED = {0.62: 400000, 3.14: 400000, 15.7: 200000}  # stage 13: the paper's d = 0.5 points
 T_AGE11 = 4000000  # stage 11: finite size, after the 5e5 relaxation (4.5e6 after placing)
 FSS_L = (64, 96)
 
@@ -481,6 +484,24 @@ def main() -> None:
                      "sweep": {"layout": layout}},
           "rough_stokes_phi0.8_s0 at d = 0.5, Pe d = 0.2 and 3.2 with the paper's numerics")
     names.append(n)
+    # stage 13 (docs/yielding.md, section 8.7): the paper's named points at d = 0.5 (Pe = 0.62,
+    # 3.14, 15.7) from the three aged L = 128 states, for the plug-flow profiles (item 3); their
+    # Pe = 0 control over the same window from the same state is stage 10's
+    for s in SEEDS:
+        b, start = aged(s)
+        by_len: dict[int, list[float]] = {}
+        for pe, ts in T_NAMED.items():
+            by_len.setdefault(ts, []).append(pe)
+        n = f"stage13_named_phi0.9_s{s}"
+        # the aged state's boxes (32 sites; Pe d = 7.85 would take 36, which the state does not
+        # fit): at Phi = 0.9 the neighbours bound a droplet's stretch
+        write(od, n, f"stage13_named_phi0.9/s{s}",
+              {"base": {**b, "L_sub": 32}, "points": [{"t_sim": ts, "Pe": pes} for ts, pes in by_len.items()],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 13: the paper's d = 0.5 points (Pe = 0.62, 3.14, 15.7) from placement {s} "
+              "aged at Pe = 0 to 4.5e6 after placing (control: stage 10's)")
+        names.append(n)
     # stages 11 and 12 (docs/yielding.md, section 8.6): the aged protocol at L = 64, 96 (Lx =
     # 128, eta = 680 (L/128)^2: the same sigma_w R / sigma at the same Pe d), Phi = 0.9, d = 0.5,
     # three placements: relaxed T_RELAX2 and aged at Pe = 0 to 4.5e6 after placing (stage 11, the
