@@ -58,8 +58,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage13_named_phi0.9_s<seed>.toml: the paper's named points at d = 0.5 from the three aged
   L = 128 states (plug flow);
 * stage11_age_fss_phi0.9_L<L>_s<seed>.toml, stage12_aged_fss_phi0.9_L<L>_s<seed>.toml: the
-  aged protocol at L = 64, 96 (finite size): each placement relaxed 5e5 and aged at Pe = 0 to
-  4.5e6 after placing, then Pe d = 0.2, 0.8, 1.6 (4e5), 3.2 (2e5) and the control from it;
+  aged protocol at L = 64, 96 (finite size; placements 0-2) and at L = 128 (placements 3, 4):
+  each placement relaxed 5e5 and aged at Pe = 0 to 4.5e6 after placing, then Pe d = 0.2, 0.8,
+  1.6 (4e5), 3.2 (2e5) and the control from it;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -110,6 +111,7 @@ T_BRACKET = 400000  # stage 10: Pe d = 1.6 from the three aged states, beside it
 T_NAMED = {0.62: 400000, 3.14: 400000, 15.7: 200000}  # stage 13: the paper's d = 0.5 points
 T_AGE11 = 4000000  # stage 11: finite size, after the 5e5 relaxation (4.5e6 after placing)
 FSS_L = (64, 96)
+EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
 
 def t_sim(ped: float) -> int:
@@ -506,9 +508,10 @@ def main() -> None:
     # 128, eta = 680 (L/128)^2: the same sigma_w R / sigma at the same Pe d), Phi = 0.9, d = 0.5,
     # three placements: relaxed T_RELAX2 and aged at Pe = 0 to 4.5e6 after placing (stage 11, the
     # age of the L = 128 states), then from each aged state (stage11.sh keeps it in runs/_kept/)
-    # Pe d = 0.2, 0.8, 1.6 and the control for T_BRACKET and 3.2 for T_STAGE2_SHORT (stage 12)
-    for L in FSS_L:
-        for s in SEEDS:
+    # Pe d = 0.2, 0.8, 1.6 and the control for T_BRACKET and 3.2 for T_STAGE2_SHORT (stage 12);
+    # the same at L = 128 on placements 3 and 4 (the seed spread of the L = 128 threshold)
+    for L, seeds in [(L, SEEDS) for L in FSS_L] + [(128, EXTRA_128)]:
+        for s in seeds:
             b = base(num, "stokes", L=L, Lx=128, d=0.5, seed=s, packing_fraction=0.9,
                      **scenes.rough_scene(0.9, s, L=L, lx=128))
             tag = f"phi0.9_L{L}_s{s}"
