@@ -57,14 +57,14 @@ def runs_of(root: Path) -> dict[float, Path]:
     return out
 
 
-def blocks(point: Path, control: Path, t0: float) -> list[dict]:
+def blocks(point: Path, control: Path, t0: float, block: float = BLOCK) -> list[dict]:
     (t, v), (tc, vc) = velocity(point), velocity(control)
     pe = rustdrops.Config.load(point / "config.toml").Pe
     rows = []
-    for lo in np.arange(0.0, min(t[-1], tc[-1]) - BLOCK + 1.0, BLOCK):
-        m, mc = (t >= lo) & (t < lo + BLOCK), (tc >= lo) & (tc < lo + BLOCK)
+    for lo in np.arange(0.0, min(t[-1], tc[-1]) - block + 1.0, block):
+        m, mc = (t >= lo) & (t < lo + block), (tc >= lo) & (tc < lo + block)
         dv = float(v[m].mean() - vc[mc].mean())
-        rows.append(dict(t_lo=t0 + float(lo), t_mid=t0 + float(lo) + BLOCK / 2, dV=dv,
+        rows.append(dict(t_lo=t0 + float(lo), t_mid=t0 + float(lo) + block / 2, dV=dv,
                          mob=dv / pe))
     return rows
 

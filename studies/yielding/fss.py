@@ -1,7 +1,11 @@
 """Finite size of the aged protocol (docs/yielding.md, section 8.6): the yield threshold of the
 aged packings (rough walls, Phi = 0.9, d = 0.5, stokes) at L = 64, 96 (stages 11, 12) and 128
-(stages 4, 7, 7b at rest; stages 8-10 driven), three placements each, over the same window of
-every drive: WINDOW (2e5 at Pe d = 3.2, the longest run there at every L).
+(placements 0-2: stages 4, 7, 7b at rest, stages 8-10 driven; 3, 4: stages 11, 12), three
+placements at L = 64, 96 and five at 128, over the same window of
+every drive: WINDOW (2e5 at Pe d = 3.2, the longest run there at every L), on two clocks:
+the flow time, and the viscous time t / eta (windows and blocks x (L/128)^2 at L < 128: eta =
+680 (L/128)^2 keeps Ca and sigma_w at a given Pe d, so a creep set by the fluid runs (128/L)^2
+faster at the smaller L).
 
 * ``rest``: each aged state's last 5e5 at Pe = 0 (mean mobile V_par in units of V, its largest
   block of 5e4): the aged states must be at rest before they are driven (|V_par| < 2.5e-3, the
@@ -18,6 +22,9 @@ every drive: WINDOW (2e5 at Pe d = 3.2, the longest run there at every L).
 
     python studies/yielding/fss.py > studies/yielding/results/fixed/fss.md
         # + results/fixed/fss.parquet (the blocks), docs/figures/yielding_fss.png
+    rustdrops phase-diagram studies/yielding/results/fixed/fss_points.parquet \
+        --yield-observable alpha --yield-threshold 1 --select clock=flow --select L=64 \
+        --out /tmp/pd64          # (and L=96, 128; --yield-observable V_drive: the paper's rule)
 
 Reads finished runs and the parts/ of runs still going.
 """
@@ -47,7 +54,7 @@ SHORT = {3.2: 2e5}  # Pe d: a shorter window
 REST = 5e5  # the last part of the aging that must be at rest
 RELAX = 5e5  # stage 11's relaxation before its t = 0
 LS = (64, 96, 128)
-PLACEMENTS = (0, 1, 2)
+PLACEMENTS = (0, 1, 2, 3, 4)  # 3, 4 at L = 128 only (stage11b.sh)
 
 
 def runs_of(root: Path) -> dict[float, Path]:
@@ -66,7 +73,7 @@ def mean_v(run: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def rest(runs: Path) -> pl.DataFrame:
     rows = []
-    for L in LS[:-1]:
+    for L in LS:
         for s in PLACEMENTS:
             r = runs_of(runs / "stage11_age_fss_phi0.9" / f"L{L}" / f"s{s}").get(0.0)
             if r is None:
@@ -90,9 +97,17 @@ def rest(runs: Path) -> pl.DataFrame:
         pl.col("V").abs().max().alias("max_abs_block")).sort(["L", "placement"])
 
 
-def drive_blocks(runs: Path) -> pl.DataFrame:
+def scale(L: int, clock: str) -> float:
+    """The factor on blocks and windows: 1 on the flow clock; eta / 680 = (L/128)^2 on the
+    viscous clock (times in units of eta R / sigma: the same Ca, the same sigma_w, so a linear
+    creep's curve of t / eta is the same at every L if the viscous time sets it)."""
+    return 1.0 if clock == "flow" else (L / 128) ** 2
+
+
+def drive_blocks(runs: Path, clock: str = "flow") -> pl.DataFrame:
     rows = []
-    for L in LS[:-1]:
+    for L in LS:
+        k = scale(L, clock)
         for s in PLACEMENTS:
             by_pe = runs_of(runs / "stage12_aged_fss_phi0.9" / f"L{L}" / f"s{s}")
             if 0.0 not in by_pe:
@@ -101,16 +116,20 @@ def drive_blocks(runs: Path) -> pl.DataFrame:
                 if pe == 0.0:
                     continue
                 try:
-                    b = blocks(d, by_pe[0.0], 0.0)
+                    b = blocks(d, by_pe[0.0], 0.0, BLOCK * k)
                 except (ValueError, FileNotFoundError):
                     continue  # no samples yet
-                rows += [dict(L=L, placement=s, Pe=pe, Pe_d=round(pe * 0.5, 4), **r) for r in b]
+                rows += [dict(L=L, placement=s, Pe=pe, Pe_d=round(pe * 0.5, 4), block=BLOCK * k,
+                              **r) for r in b]
     b128 = series128(runs)
     if not b128.is_empty():
-        rows += [dict(L=128, **r) for r in b128.iter_rows(named=True)]
+        rows += [dict(L=128, placement=r.pop("placement"), Pe=r.pop("Pe"), Pe_d=r.pop("Pe_d"),
+                      block=BLOCK, **r) for r in b128.iter_rows(named=True)]
     b = pl.DataFrame(rows)
-    win = pl.col("Pe_d").replace_strict(SHORT, default=WINDOW, return_dtype=pl.Float64)
-    return b.filter(pl.col("t_lo") + BLOCK <= win + 1.0).sort(["L", "placement", "Pe_d", "t_lo"])
+    k = pl.col("L").cast(pl.Float64).replace_strict({L: scale(L, clock) for L in LS})
+    win = pl.col("Pe_d").replace_strict(SHORT, default=WINDOW, return_dtype=pl.Float64) * k
+    return b.filter(pl.col("t_lo") + pl.col("block") <= win + 1.0).sort(
+        ["L", "placement", "Pe_d", "t_lo"])
 
 
 def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
@@ -120,9 +139,10 @@ def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
         h = len(mob) // 2
         ok = (mob[h:] > 0).all() and len(mob) - h >= 2
         alpha = -np.polyfit(np.log(t[h:]), np.log(mob[h:]), 1)[0] if ok else math.nan
-        rows.append(dict(L=L, placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + BLOCK),
+        blk = float(g["block"][0])
+        rows.append(dict(L=L, placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + blk),
                          mob_first=float(mob[0]), mob_last=float(mob[-1]), alpha=float(alpha),
-                         dx_sites=float(g["dV"].sum() * BLOCK * v_unit[L])))
+                         dx_sites=float(g["dV"].sum() * blk * v_unit[L])))
     return pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
 
 
@@ -161,23 +181,25 @@ def thresholds(s: pl.DataFrame) -> tuple[pl.DataFrame, pl.DataFrame]:
     return per_df, pl.DataFrame(rows).sort("L")
 
 
-def plot(s: pl.DataFrame, per: pl.DataFrame, path: Path) -> None:
+def plot(s: pl.DataFrame, per: pl.DataFrame, perv: pl.DataFrame, path: Path) -> None:
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     col = {64: "C0", 96: "C1", 128: "C2"}
     for (L, p), g in s.group_by(["L", "placement"], maintain_order=True):
         g = g.sort("Pe_d")
-        ax[0].semilogx(g["Pe_d"], g["alpha"], marker="os^"[p], ls=["-", "--", ":"][p],
+        ax[0].semilogx(g["Pe_d"], g["alpha"], marker="os^Dv"[p], ls=["-", "--", ":", "-.", "-"][p],
                        color=col[L], label=f"L = {L}" if p == 0 else None)
     ax[0].axhline(1.0, color="k", lw=0.6)
     ax[0].set(xlabel="Pe d (sigma_w R / sigma = 0.1 Pe d)",
               ylabel="alpha (mob ~ t^-alpha, second half)",
-              title=f"window {WINDOW:.0e} (2e5 at Pe d = 3.2); > 1: creeps to rest")
-    for (L, p), g in per.group_by(["L", "placement"], maintain_order=True):
-        ax[1].semilogy([L + 3 * (p - 1)], g["Pe_star_d"], marker="os^"[p], color=col[L],
-                       ls="none", label=f"placement {p}" if L == 128 else None)
+              title=f"flow clock: window {WINDOW:.0e} (2e5 at Pe d = 3.2); > 1: creeps to rest")
+    for tab, fill, lab in ((per, "full", "flow clock"), (perv, "none", "viscous clock")):
+        for (L, p), g in tab.group_by(["L", "placement"], maintain_order=True):
+            ax[1].semilogy([L + 3 * (p - 2)], g["Pe_star_d"], marker="os^Dv"[p], color=col[L],
+                           fillstyle=fill, ls="none",
+                           label=f"placement {p}, {lab}" if L == 128 else None)
     ax[1].axhline(0.39, color="gray", ls=":", label="paper's Pe*d = 0.39")
     ax[1].set(xlabel="L (channel width; Lx = 128)", ylabel="Pe* d (alpha = 1)",
-              xticks=list(LS), title="threshold per placement")
+              xticks=list(LS), title="threshold per placement (open: viscous clock)")
     finish(fig, ax, "finite size of the aged protocol: rough walls, Phi = 0.9, d = 0.5, stokes",
            path)
 
@@ -199,18 +221,30 @@ def main() -> None:
     v_unit = {L: cfg.M * cfg.eps / L for L in LS}
     s = summary(b, v_unit)
     per, agg = thresholds(s)
-    plot(s, per, DOCS / "yielding_fss.png")
+    sv = summary(drive_blocks(runs, "viscous"), v_unit)
+    perv, aggv = thresholds(sv)
+    plot(s, per, perv, DOCS / "yielding_fss.png")
+    # one row per (clock, L, placement, drive) for `rustdrops phase-diagram` (the seeds are the
+    # placements; V_drive: the drive-driven V_par of the window's last block, units of V; gamma2
+    # is not measured on these windows)
+    pts = pl.concat([t.with_columns(clock=pl.lit(c)) for c, t in (("flow", s), ("viscous", sv))])
+    pts.with_columns(d=pl.lit(0.5), Pe=pl.col("Pe_d") / 0.5, seed=pl.col("placement"),
+                     V_drive=pl.col("mob_last") * pl.col("Pe_d") / 0.5,
+                     gamma2=pl.lit(math.nan)).write_parquet(Path(a.out) / "fss_points.parquet")
     with markdown():
         print("## the aged states at rest: the last 5e5 at Pe = 0 (V_par in units of V)")
         print(rest(runs))
-        print(f"\n## driven from rest, over {WINDOW:.0e} (2e5 at Pe d = 3.2): blocks of "
-              f"{BLOCK:.1e}")
-        print(s)
-        print("\n## the threshold per placement (alpha = 1, log-linear between drives)")
-        print(per)
-        print("\n## per L: geometric mean of Pe*d over placements, +- one standard error "
-              "(lo, hi), sigma_y = 0.1 Pe*d sigma/R, spread = max - min of log10 Pe*d")
-        print(agg)
+        for clock, tab, p_, g_ in (("flow", s, per, agg), ("viscous", sv, perv, aggv)):
+            print(f"\n# on the {clock} clock: window {WINDOW:.0e} (2e5 at Pe d = 3.2), blocks of "
+                  f"{BLOCK:.1e}" + (", both x (L/128)^2 (eta / 680)" if clock == "viscous"
+                                    else ""))
+            print("\n## driven from rest")
+            print(tab)
+            print("\n## the threshold per placement (alpha = 1, log-linear between drives)")
+            print(p_)
+            print("\n## per L: geometric mean of Pe*d over placements, +- one standard error "
+                  "(lo, hi), sigma_y = 0.1 Pe*d sigma/R, spread = max - min of log10 Pe*d")
+            print(g_)
 
 
 if __name__ == "__main__":

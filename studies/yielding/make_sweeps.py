@@ -498,7 +498,8 @@ def main() -> None:
         # the aged state's boxes (32 sites; Pe d = 7.85 would take 36, which the state does not
         # fit): at Phi = 0.9 the neighbours bound a droplet's stretch
         write(od, n, f"stage13_named_phi0.9/s{s}",
-              {"base": {**b, "L_sub": 32}, "points": [{"t_sim": ts, "Pe": pes} for ts, pes in by_len.items()],
+              {"base": {**b, "L_sub": 32},
+               "points": [{"t_sim": ts, "Pe": pes} for ts, pes in by_len.items()],
                "sweep": {"layout": LAYOUT, "keep_final_state": True,
                          "start_from": f"studies/yielding/runs/_kept/{start}"}},
               f"stage 13: the paper's d = 0.5 points (Pe = 0.62, 3.14, 15.7) from placement {s} "

@@ -4,6 +4,8 @@ placements, from the state aged at Pe = 0 to 4.5e6 after placing:
 
 * the paper's named points at d = 0.5, Pe = 0.62, 3.14, 15.7 (stage 13), and stage 8-10's
   Pe d = 0.8 (stage 9's continuation: 2e5-6e5 after the drive started), 1.6, 3.2;
+* for contrast, stage 5's flowing points (Pe d = 0.8, 3.2 over 2e5 after the 5e5 relaxation,
+  before the packings aged: ``state`` = unaged);
 * each profile is the point's minus its own Pe = 0 control from the same state over the same
   window (the second half of the point's run), over Pe V: 1 at the empty channel's centreline;
   droplets: the rows' summed droplet momentum over their summed droplet density
@@ -30,6 +32,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import fss
 import matplotlib.pyplot as plt
 import numpy as np
 import polars as pl
@@ -40,8 +43,6 @@ from fss import runs_of
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
-# Pe*d per placement at L = 128 (results/fixed/fss.md: alpha = 1 over 4e5)
-PE_STAR_D = {0: 0.438, 1: 0.533, 2: 1.915}
 PLUG_LOSS = 0.1  # the plug ends where u has lost this share of its centre-to-wall drop
 
 
@@ -61,6 +62,13 @@ def points(runs: Path, s: int) -> list[tuple[float, Path, Path, float]]:
             if pe in by and 0.0 in by:
                 out.append((pe, by[pe], by[0.0], 0.0))
     return sorted(out, key=lambda p: p[0])
+
+
+def unaged(runs: Path, s: int) -> list[tuple[float, Path, Path, float]]:
+    """Stage 5's flowing points (Pe d = 0.8, 3.2, 2e5 after the 5e5 relaxation, before the
+    packing aged) and their control, the same analysis for contrast."""
+    by = runs_of(runs / "stage5_rough_stokes_phi0.9" / f"s{s}")
+    return [(pe, by[pe], by[0.0], 0.0) for pe in (1.6, 6.4) if pe in by and 0.0 in by]
 
 
 def profile(run: Path, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -106,38 +114,47 @@ def main() -> None:
     ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
     a = ap.parse_args()
     runs = Path(a.runs)
+    cfg0 = rustdrops.Config.load(next(runs.glob(
+        "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
+    per, _ = fss.thresholds(fss.summary(fss.drive_blocks(runs),
+                                        {L: cfg0.M * cfg0.eps / L for L in fss.LS}))
+    pe_star_d = {r["placement"]: r["Pe_star_d"] for r in
+                 per.filter(pl.col("L") == 128).iter_rows(named=True)}
     rows, prof = [], []
-    for s in (0, 1, 2):
-        for pe, point, ctrl, _ in points(runs, s):
-            cfg = rustdrops.Config.load(point / "config.toml")
-            lo, hi = cfg.t_sim / 2, cfg.t_sim
-            try:
-                y, ud, uf = profile(point, lo, hi)
-                yc, udc, ufc = profile(ctrl, lo, hi)
-            except ValueError:
-                continue  # no samples in the window yet
-            if y.size != yc.size or y.size == 0:
-                continue
-            v = cfg.Pe * cfg.M * cfg.eps / cfg.L
-            ud, uf = (ud - udc) / v, (uf - ufc) / v
-            h = cfg.L / 2
-            sfold = np.abs(y - h)
-            order = np.argsort(sfold, kind="stable")
-            # fold: the mean of the two rows at the same distance from the centreline
-            sf, udf, uff = (sfold[order].reshape(-1, 2).mean(axis=1),
-                            ud[order].reshape(-1, 2).mean(axis=1),
-                            uf[order].reshape(-1, 2).mean(axis=1))
-            ped = round(pe * cfg.d, 4)
-            pred = min(h * PE_STAR_D[s] / ped, h)
-            for what, u in (("droplets", udf), ("fluid", uff)):
-                rows.append(dict(placement=s, Pe=pe, Pe_d=ped, profile=what, window=f"{lo:.0e}-"
-                                 f"{hi:.0e}", yp_pred=pred, **shape(sf, u, h, cfg.R)))
-            prof += [dict(placement=s, Pe=pe, s=float(a_), u_droplets=float(b_), u_fluid=float(c_))
-                     for a_, b_, c_ in zip(sf, udf, uff, strict=True)]
+    todo = [(k, st, *p_[:3]) for k in (0, 1, 2)
+            for st, f in (("aged", points), ("unaged", unaged)) for p_ in f(runs, k)]
+    for s, state, pe, point, ctrl in todo:
+        cfg = rustdrops.Config.load(point / "config.toml")
+        lo, hi = cfg.t_sim / 2, cfg.t_sim
+        try:
+            y, ud, uf = profile(point, lo, hi)
+            yc, udc, ufc = profile(ctrl, lo, hi)
+        except ValueError:
+            continue  # no samples in the window yet
+        if y.size != yc.size or y.size == 0:
+            continue
+        v = cfg.Pe * cfg.M * cfg.eps / cfg.L
+        ud, uf = (ud - udc) / v, (uf - ufc) / v
+        h = cfg.L / 2
+        sfold = np.abs(y - h)
+        order = np.argsort(sfold, kind="stable")
+        # fold: the mean of the two rows at the same distance from the centreline
+        sf, udf, uff = (sfold[order].reshape(-1, 2).mean(axis=1),
+                        ud[order].reshape(-1, 2).mean(axis=1),
+                        uf[order].reshape(-1, 2).mean(axis=1))
+        ped = round(pe * cfg.d, 4)
+        pred = min(h * pe_star_d.get(s, math.nan) / ped, h)
+        for what, u in (("droplets", udf), ("fluid", uff)):
+            rows.append(dict(state=state, placement=s, Pe=pe, Pe_d=ped, profile=what,
+                             window=f"{lo:.0e}-"
+                             f"{hi:.0e}", yp_pred=pred, **shape(sf, u, h, cfg.R)))
+        prof += [dict(state=state, placement=s, Pe=pe, s=float(a_), u_droplets=float(b_),
+                      u_fluid=float(c_))
+                 for a_, b_, c_ in zip(sf, udf, uff, strict=True)]
     if not rows:
         print(f"no aged driven runs under {runs}")
         return
-    t = pl.DataFrame(rows).sort(["profile", "Pe", "placement"])
+    t = pl.DataFrame(rows).sort(["profile", "state", "Pe", "placement"])
     p = pl.DataFrame(prof)
     Path(a.out).mkdir(parents=True, exist_ok=True)
     p.write_parquet(Path(a.out) / "plug.parquet")
@@ -153,6 +170,8 @@ def plot(p: pl.DataFrame, t: pl.DataFrame, path: Path) -> None:
     fig, ax = plt.subplots(1, 3, figsize=(15, 4), sharey=True)
     pes = sorted(p["Pe"].unique().to_list())
     cmap = plt.get_cmap("viridis")
+    p = p.filter(pl.col("state") == "aged")
+    t = t.filter(pl.col("state") == "aged")
     for s in (0, 1, 2):
         for k, pe in enumerate(pes):
             g = p.filter((pl.col("placement") == s) & (pl.col("Pe") == pe)).sort("s")

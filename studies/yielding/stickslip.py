@@ -17,6 +17,25 @@ two windows of flow time, the creep (CREEP) and the arrest (ARREST) that stage 4
   kymograph.
 
     python studies/yielding/stickslip.py > studies/yielding/results/fixed/stickslip.md
+
+With ``--aged``: the same question near the aged packings' threshold (section 8.7; L = 128,
+placements 0-2, the second half of each run: Pe d = 0.8 (stage 9's continuation), 1.6 (stage
+10), 3.2 (stage 8) and the paper's points (stage 13)). Each mobile droplet's x advance over
+blocks (its own, not relative to the packing: the packing flows in layers, so a
+relative displacement is the layers' shear):
+
+* ``top10_share``: the median over droplets (those advancing > 1 site) of the share of the
+  droplet's advance made in its 10 % fastest blocks: 0.1 for a steady advance, near 1 when it
+  advances in rare slips (over blocks of 1e4 and of 2e3, AGED_BLOCKS; ``sites_per_block``: the
+  mean advance per block);
+* ``stuck_share``: the share of droplet-blocks with an advance below 10 % of that droplet's
+  mean advance per block (sticks);
+* ``cv_V``: the packing's mean velocity over the blocks, standard deviation over mean (a
+  stick-slip of the whole packing);
+* the figure (docs/figures/yielding_stick_slip_aged.png): x(t) of five droplets of each
+  placement at Pe d = 0.8, and the packing's V_par per block at each drive.
+
+    python studies/yielding/stickslip.py --aged > studies/yielding/results/fixed/stickslip_aged.md
 """
 
 from __future__ import annotations
@@ -39,6 +58,7 @@ CREEP = (5e5, 2.0e6)
 ARREST = (2.5e6, 4.0e6)
 SLIP_BLOCK = 1e4
 SLIP_SITES = 1.0
+AGED_BLOCKS = (1e4, 2e3)  # --aged: blocks of 2e3 (ten samples) resolve slips of ~0.1 site
 
 
 def positions(run: Path) -> tuple[np.ndarray, np.ndarray, rustdrops.Config]:
@@ -81,10 +101,89 @@ def running(t: np.ndarray, v: np.ndarray, width: float) -> tuple[np.ndarray, np.
     return t[n - 1:], np.convolve(v, k, mode="valid")
 
 
+def aged_runs(runs: Path, s: int) -> list[tuple[float, Path]]:
+    """(Pe, run) of placement s's aged, driven runs at L = 128 (finished only)."""
+    out = []
+    for fam, pes in (("stage9_creep_phi0.9", (1.6,)), ("stage10_bracket_phi0.9", (3.2,)),
+                     ("stage8_aged_phi0.9", (6.4,)), ("stage13_named_phi0.9", None)):
+        for c in sorted((runs / fam / f"s{s}").glob("*/Pe=*/seed=*/t_sim=*/config.toml")):
+            pe = rustdrops.Config.load(c).Pe
+            done = (c.parent / "trajectory.parquet").is_file()
+            if pe > 0 and (pes is None or pe in pes) and done:
+                out.append((pe, c.parent))
+    return sorted(out)
+
+
+def advance(t: np.ndarray, x: np.ndarray, block: float) -> np.ndarray:
+    """Per-block x advance [block, droplet] over the second half of a run."""
+    m = t >= t[-1] / 2
+    tt, xx = t[m], x[m]
+    idx = np.searchsorted(tt, np.arange(tt[0], tt[-1] + 1.0, block))
+    idx = idx[idx < tt.size]
+    return np.diff(xx[idx], axis=0)
+
+
+def intermittency(dx: np.ndarray, v_unit: float, pe: float, block: float) -> dict:
+    tot = dx.sum(axis=0)
+    ok = tot > 1.0
+    k = max(int(round(0.1 * dx.shape[0])), 1)
+    top = np.sort(dx[:, ok], axis=0)[-k:].sum(axis=0) / tot[ok]
+    mean = tot[ok] / dx.shape[0]
+    v = dx.mean(axis=1) / block / v_unit
+    return dict(block=block, n_blocks=dx.shape[0], sites_per_block=float(dx.mean()),
+                droplets_advancing=int(ok.sum()),
+                top10_share=float(np.median(top)) if ok.any() else float("nan"),
+                stuck_share=float((dx[:, ok] < 0.1 * mean).mean()) if ok.any() else float("nan"),
+                mean_V_over_PeV=float(v.mean() / pe), cv_V=float(v.std() / v.mean()))
+
+
+def aged_main(runs: Path) -> None:
+    rows = []
+    fig, ax = plt.subplots(1, 4, figsize=(17, 3.8))
+    for s in (0, 1, 2):
+        for pe, run in aged_runs(runs, s):
+            t, x, cfg = positions(run)
+            v_unit = cfg.M * cfg.eps / cfg.L
+            for block in AGED_BLOCKS:
+                rows.append(dict(placement=s, Pe=pe, Pe_d=round(pe * cfg.d, 4),
+                                 window=f"{t[-1] / 2:.0e}-{t[-1]:.0e}",
+                                 **intermittency(advance(t, x, block), v_unit, pe, block)))
+            dx = advance(t, x, SLIP_BLOCK)
+            tb = np.arange(dx.shape[0]) * SLIP_BLOCK + t[-1] / 2
+            ax[3].plot(tb / 1e6, dx.mean(axis=1) / SLIP_BLOCK / v_unit / pe, lw=0.7,
+                       ls=["-", "--", ":"][s], label=f"{s}: Pe d = {pe * cfg.d:g}")
+            if pe == 1.6:
+                m = t >= t[-1] / 2
+                top = np.argsort(x[-1] - x[m][0])[-5:]
+                for i in top:
+                    ax[s].plot(t[m] / 1e6, x[m][:, i] - x[m][0, i], lw=0.7)
+                ax[s].set(xlabel="flow time / 10^6 (stage 9's clock)",
+                          ylabel="x(t) - x (sites)",
+                          title=f"placement {s}, Pe d = 0.8: the 5 fastest droplets")
+    ax[3].set(xlabel="flow time / 10^6", ylabel=f"packing V_par / (Pe V), blocks of "
+              f"{SLIP_BLOCK:.0e}", yscale="log")
+    ax[3].legend(fontsize=5, ncol=2)
+    fig.suptitle("near the aged packings' threshold: rough walls, Phi = 0.9, d = 0.5, L = 128",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(DOCS / "yielding_stick_slip_aged.png", dpi=120)
+    plt.close(fig)
+    with markdown():
+        print(f"## the aged packings near their threshold: advances over blocks of "
+              f"{SLIP_BLOCK:.0e}, the second half of each run")
+        print(pl.DataFrame(rows).sort(["block", "Pe", "placement"], descending=[True, False,
+                                                                                 False]))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
+    ap.add_argument("--aged", action="store_true",
+                    help="the aged packings near their threshold (section 8.7)")
     a = ap.parse_args()
+    if a.aged:
+        aged_main(Path(a.runs))
+        return
     root = Path(a.runs) / "stage4_rough_stokes_phi0.9" / "s0" / "d=0.5"
     runs = {"Pe d = 0.2": root / "Pe=0.4/seed=0/t_sim=4000000.0",
             "Pe = 0 control": root / "Pe=0.0/seed=0/t_sim=4000000.0"}
