@@ -58,9 +58,11 @@ PLACEMENTS = (0, 1, 2, 3, 4)  # 3, 4 at L = 128 only (stage11b.sh)
 
 
 def runs_of(root: Path) -> dict[float, Path]:
-    """{Pe: run directory} of a sweep's --out, whatever its layout."""
+    """{Pe: run directory} of a sweep's --out, whatever its layout; a run the engine stopped
+    (error.txt: e.g. a droplet at its box's edge) is left out."""
     return {rustdrops.Config.load(c).Pe: c.parent
-            for c in sorted(root.glob("*/Pe=*/seed=*/t_sim=*/config.toml"))}
+            for c in sorted(root.glob("*/Pe=*/seed=*/t_sim=*/config.toml"))
+            if not (c.parent / "error.txt").exists()}
 
 
 def mean_v(run: Path) -> tuple[np.ndarray, np.ndarray]:

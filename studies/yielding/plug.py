@@ -185,11 +185,10 @@ def plot(p: pl.DataFrame, t: pl.DataFrame, path: Path) -> None:
             if not f.is_empty() and f["yp_pred"][0] < 64:
                 ax[s].axvline(f["yp_pred"][0], color=c, lw=0.6, ls="--")
         ax[s].axhline(0, color="k", lw=0.5)
-        ax[s].set(xlabel="s = |y - L/2| (sites)", title=f"placement {s}: droplets (solid), "
-                  "fluid (dotted); predicted plug edge (dashed)")
+        ax[s].set(xlabel="s = |y - L/2| (sites)", title=f"placement {s}")
     ax[0].set_ylabel("drive-driven u_x / (Pe V)")
-    finish(fig, ax, "plug flow of the aged packings: rough walls, Phi = 0.9, d = 0.5, L = 128",
-           path)
+    finish(fig, ax, "plug flow of the aged packings (rough walls, Phi = 0.9, d = 0.5, L = 128): "
+           "droplets solid, fluid dotted, a continuum yield stress's plug edge dashed", path)
 
 
 if __name__ == "__main__":

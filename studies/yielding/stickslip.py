@@ -108,7 +108,8 @@ def aged_runs(runs: Path, s: int) -> list[tuple[float, Path]]:
                      ("stage8_aged_phi0.9", (6.4,)), ("stage13_named_phi0.9", None)):
         for c in sorted((runs / fam / f"s{s}").glob("*/Pe=*/seed=*/t_sim=*/config.toml")):
             pe = rustdrops.Config.load(c).Pe
-            done = (c.parent / "trajectory.parquet").is_file()
+            done = ((c.parent / "trajectory.parquet").is_file()
+                    and not (c.parent / "error.txt").exists())  # not stopped by the engine
             if pe > 0 and (pes is None or pe in pes) and done:
                 out.append((pe, c.parent))
     return sorted(out)
