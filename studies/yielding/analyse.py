@@ -54,7 +54,7 @@ def markdown(rows: int = 100, width: int = 250) -> pl.Config:
     """The study's printed tables: Markdown, no shape or dtype lines, 4 decimals."""
     return pl.Config(tbl_rows=rows, tbl_cols=30, tbl_width_chars=width, float_precision=4,
                      tbl_formatting="MARKDOWN", tbl_hide_dataframe_shape=True,
-                     tbl_hide_column_data_types=True)
+                     tbl_hide_column_data_types=True, fmt_str_lengths=80)
 
 
 def finished_points(root: Path) -> list[Path]:

@@ -18,7 +18,9 @@ faster at the smaller L).
 * ``thresholds``: per (L, placement), Pe*d where alpha crosses 1, interpolated linearly in
   log Pe d between the two drives that bracket it, and per L the mean and standard error of
   log10 Pe*d over the placements, with sigma_y = 0.1 Pe*d sigma/R (sigma_w R/sigma = 0.1 Pe d at
-  every L: eta = 680 (L/128)^2).
+  every L: eta = 680 (L/128)^2). The first drive that flows sets it; a larger drive whose
+  alpha is again > 1 is flagged "rest again at" (``alpha_last_quarter``, the exponent over the
+  window's last quarter, shows whether a creep event inside the window made it so).
 
     python studies/yielding/fss.py > studies/yielding/results/fixed/fss.md
         # + results/fixed/fss.parquet (the blocks), docs/figures/yielding_fss.png
@@ -141,9 +143,13 @@ def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
         h = len(mob) // 2
         ok = (mob[h:] > 0).all() and len(mob) - h >= 2
         alpha = -np.polyfit(np.log(t[h:]), np.log(mob[h:]), 1)[0] if ok else math.nan
+        q = 3 * len(mob) // 4
+        okq = (mob[q:] > 0).all() and len(mob) - q >= 2
+        alpha_q = -np.polyfit(np.log(t[q:]), np.log(mob[q:]), 1)[0] if okq else math.nan
         blk = float(g["block"][0])
         rows.append(dict(L=L, placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + blk),
                          mob_first=float(mob[0]), mob_last=float(mob[-1]), alpha=float(alpha),
+                         alpha_last_quarter=float(alpha_q),
                          dx_sites=float(g["dV"].sum() * blk * v_unit[L])))
     return pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
 
@@ -156,8 +162,11 @@ def crossing(peds: np.ndarray, alpha: np.ndarray) -> tuple[float, str]:
     for i in range(len(p) - 1):
         if a[i] >= 1.0 > a[i + 1]:
             f = (a[i] - 1.0) / (a[i] - a[i + 1])
+            # the first drive that flows sets it; a larger one read as at rest is flagged
+            again = "; rest again at " + ", ".join(
+                f"{x:g}" for x, y in zip(p[i + 1:], a[i + 1:], strict=True) if y >= 1.0)
             return float(10 ** (math.log10(p[i]) + f * math.log10(p[i + 1] / p[i]))), \
-                f"{p[i]:g} < Pe*d <= {p[i + 1]:g}"
+                f"{p[i]:g} < Pe*d <= {p[i + 1]:g}" + (again if (a[i + 1:] >= 1.0).any() else "")
     if len(a) and (a >= 1.0).all():
         return math.nan, f"Pe*d > {p[-1]:g}"
     if len(a) and (a < 1.0).all():
