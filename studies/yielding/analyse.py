@@ -227,12 +227,12 @@ def main() -> None:
     summary.write_parquet(out / "summary.parquet")
     with markdown(rows=200):
         print("## per point (window: the second half of t_sim; d = point - Pe = 0 control)")
-        print(table.select("family", "d", "Pe_d", "seed", "t_sim", "V_par", "V_ctrl", "dV",
+        print(table.select("family", "L", "d", "Pe_d", "seed", "t_sim", "V_par", "V_ctrl", "dV",
                            "dV_h1", "dV_h2", "mobility", "dQ_rough", "dQ_rough_h1",
                            "dQ_rough_h2", "sigma_w", "strain", "gamma2", "gamma2_h1",
                            "gamma2_h2"))
         print("\n## over seeds (mean, standard error)")
-        print(summary.drop("walls", "flow", "eta", "L"))
+        print(summary.drop("walls", "flow", "eta"))
 
 
 if __name__ == "__main__":
