@@ -14,13 +14,18 @@ faster at the smaller L).
   control from the same state, over Pe; creep.py's blocks of 2.5e4), its first and last block,
   ``alpha``, the local exponent of mob ~ t^-alpha over the second half of the window, and the
   drive-driven displacement in sites. The displacement stays bounded if alpha > 1 (the packing
-  creeps to rest) and grows without bound if alpha < 1 (it flows): alpha = 1 is the threshold;
+  creeps to rest) and grows without bound if alpha < 1 (it flows): alpha = 1 is the threshold.
+  ``nonlinear``: the displacement per unit drive over the window, over the same at Pe d = 0.2
+  (REF_PED) on the same state and window: 1 while the response is linear in the drive (a creep
+  compliance), above 1 where the drive yields the packing more than in proportion;
 * ``thresholds``: per (L, placement), Pe*d where alpha crosses 1, interpolated linearly in
-  log Pe d between the two drives that bracket it, and per L the mean and standard error of
-  log10 Pe*d over the placements, with sigma_y = 0.1 Pe*d sigma/R (sigma_w R/sigma = 0.1 Pe d at
-  every L: eta = 680 (L/128)^2). The first drive that flows sets it; a larger drive whose
-  alpha is again > 1 is flagged "rest again at" (``alpha_last_quarter``, the exponent over the
-  window's last quarter, shows whether a creep event inside the window made it so).
+  log Pe d between the two drives that bracket it (and, the second criterion, where
+  ``nonlinear`` crosses NONLINEAR = 1.1, a choice: 10 % beyond proportional); per L, the mean
+  and standard error of log10 Pe*d over the placements, with sigma_y = 0.1 Pe*d sigma/R
+  (sigma_w R/sigma = 0.1 Pe d at every L: eta = 680 (L/128)^2). The first drive that flows
+  sets it; a larger drive whose alpha is again > 1 is flagged "rest again at"
+  (``alpha_last_quarter``, the exponent over the window's last quarter, shows whether a creep
+  event inside the window made it so).
 
     python studies/yielding/fss.py > studies/yielding/results/fixed/fss.md
         # + results/fixed/fss.parquet (the blocks), docs/figures/yielding_fss.png
@@ -56,6 +61,8 @@ SHORT = {3.2: 2e5}  # Pe d: a shorter window
 REST = 5e5  # the last part of the aging that must be at rest
 RELAX = 5e5  # stage 11's relaxation before its t = 0
 LS = (64, 96, 128)
+NONLINEAR = 1.1  # the second criterion: 10 % more displacement than in proportion
+REF_PED = 0.2  # the reference drive of ``nonlinear`` (at rest on every placement at L = 128)
 PLACEMENTS = (0, 1, 2, 3, 4)  # 3, 4 at L = 128 only (stage11b.sh)
 
 
@@ -151,7 +158,23 @@ def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
                          mob_first=float(mob[0]), mob_last=float(mob[-1]), alpha=float(alpha),
                          alpha_last_quarter=float(alpha_q),
                          dx_sites=float(g["dV"].sum() * blk * v_unit[L])))
-    return pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
+    out = pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
+    return out.with_columns(nonlinear=pl.Series([nonlinearity(b, r, v_unit)
+                                                 for r in out.iter_rows(named=True)]))
+
+
+def nonlinearity(b: pl.DataFrame, r: dict, v_unit: dict[int, float]) -> float:
+    """A point's displacement per unit drive over its window, over the same at the reference
+    drive REF_PED on the same state and window: 1 in the linear (creep-compliance) response,
+    above 1 once the drive yields the packing more than in proportion."""
+    def dx(ped: float) -> float:
+        g = b.filter((pl.col("L") == r["L"]) & (pl.col("placement") == r["placement"])
+                     & (pl.col("Pe_d") == ped) & (pl.col("t_lo") + pl.col("block")
+                                                   <= r["t_end"] + 1.0))
+        if g.is_empty() or float(g["t_lo"].max() + g["block"][0]) < r["t_end"] - 1.0:
+            return math.nan
+        return float((g["dV"] * g["block"]).sum() * v_unit[r["L"]]) / ped
+    return dx(r["Pe_d"]) / dx(REF_PED)
 
 
 def crossing(peds: np.ndarray, alpha: np.ndarray) -> tuple[float, str]:
@@ -179,7 +202,11 @@ def thresholds(s: pl.DataFrame) -> tuple[pl.DataFrame, pl.DataFrame]:
     for (L, pl_), g in s.group_by(["L", "placement"], maintain_order=True):
         g = g.filter(pl.col("alpha").is_not_nan())
         x, txt = crossing(g["Pe_d"].to_numpy(), g["alpha"].to_numpy())
-        per.append(dict(L=L, placement=pl_, Pe_star_d=x, bracket=txt))
+        # the same crossing for the displacement's departure from proportionality (nonlinear
+        # rising through NONLINEAR, written as a quantity falling through 1)
+        xn, txtn = crossing(g["Pe_d"].to_numpy(), 1.0 + NONLINEAR - g["nonlinear"].to_numpy())
+        per.append(dict(L=L, placement=pl_, Pe_star_d=x, bracket=txt, Pe_star_d_nonlinear=xn,
+                        bracket_nonlinear=txtn))
     per_df = pl.DataFrame(per).sort(["L", "placement"])
     rows = []
     for (L,), g in per_df.group_by(["L"], maintain_order=True):
@@ -187,8 +214,11 @@ def thresholds(s: pl.DataFrame) -> tuple[pl.DataFrame, pl.DataFrame]:
         n = len(x)
         m = float(x.mean()) if n else math.nan
         se = float(x.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+        xn = np.log10(g["Pe_star_d_nonlinear"].drop_nans().to_numpy())
         rows.append(dict(L=L, n=n, Pe_star_d=10 ** m, lo=10 ** (m - se), hi=10 ** (m + se),
-                         sigma_y=0.1 * 10 ** m, spread=float(x.max() - x.min()) if n else math.nan))
+                         sigma_y=0.1 * 10 ** m, spread=float(x.max() - x.min()) if n else math.nan,
+                         n_nonlinear=len(xn),
+                         Pe_star_d_nonlinear=10 ** float(xn.mean()) if len(xn) else math.nan))
     return per_df, pl.DataFrame(rows).sort("L")
 
 
