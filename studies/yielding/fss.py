@@ -9,7 +9,8 @@ faster at the smaller L).
 
 * ``rest``: each aged state's last 5e5 at Pe = 0 (mean mobile V_par in units of V, its largest
   block of 5e4): the aged states must be at rest before they are driven (|V_par| < 2.5e-3, the
-  paper's stuck threshold);
+  paper's stuck threshold; ``at_rest``): a placement that is not is shown but left out of the
+  per-L thresholds;
 * ``drives``: per (L, placement, Pe d), the drive-driven mobility (point minus its own Pe = 0
   control from the same state, over Pe; creep.py's blocks of 2.5e4), its first and last block,
   ``alpha``, the local exponent of mob ~ t^-alpha over the second half of the window, and the
@@ -31,6 +32,7 @@ faster at the smaller L).
         # + results/fixed/fss.parquet (the blocks), docs/figures/yielding_fss.png
     rustdrops phase-diagram studies/yielding/results/fixed/fss_points.parquet \
         --yield-observable alpha --yield-threshold 1 --select clock=flow --select L=64 \
+        --select at_rest=true \
         --out /tmp/pd64          # (and L=96, 128; --yield-observable V_drive: the paper's rule)
 
 Reads finished runs and the parts/ of runs still going.
@@ -59,6 +61,7 @@ DOCS = HERE.parent.parent / "docs" / "figures"
 WINDOW = 4e5
 SHORT = {3.2: 2e5}  # Pe d: a shorter window
 REST = 5e5  # the last part of the aging that must be at rest
+STUCK = 2.5e-3  # ... |V_par| below the paper's stuck threshold (units of V)
 RELAX = 5e5  # stage 11's relaxation before its t = 0
 LS = (64, 96, 128)
 NONLINEAR = 1.1  # the second criterion: 10 % more displacement than in proportion
@@ -105,7 +108,8 @@ def rest(runs: Path) -> pl.DataFrame:
     late = b.filter(pl.col("age") >= pl.col("age").max().over(["L", "placement"]) - REST + 5e4)
     return late.group_by(["L", "placement"]).agg(
         (pl.col("age").max() + 5e4).alias("age_end"), pl.col("V").mean().alias("V_last_5e5"),
-        pl.col("V").abs().max().alias("max_abs_block")).sort(["L", "placement"])
+        pl.col("V").abs().max().alias("max_abs_block")).with_columns(
+        at_rest=pl.col("V_last_5e5").abs() < STUCK).sort(["L", "placement"])
 
 
 def scale(L: int, clock: str) -> float:
@@ -197,7 +201,10 @@ def crossing(peds: np.ndarray, alpha: np.ndarray) -> tuple[float, str]:
     return math.nan, "not monotone"
 
 
-def thresholds(s: pl.DataFrame) -> tuple[pl.DataFrame, pl.DataFrame]:
+def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
+               ) -> tuple[pl.DataFrame, pl.DataFrame]:
+    """Per placement, and per L over the placements whose aged state was at rest (all, without
+    ``at_rest``)."""
     per = []
     for (L, pl_), g in s.group_by(["L", "placement"], maintain_order=True):
         g = g.filter(pl.col("alpha").is_not_nan())
@@ -208,8 +215,13 @@ def thresholds(s: pl.DataFrame) -> tuple[pl.DataFrame, pl.DataFrame]:
         per.append(dict(L=L, placement=pl_, Pe_star_d=x, bracket=txt, Pe_star_d_nonlinear=xn,
                         bracket_nonlinear=txtn))
     per_df = pl.DataFrame(per).sort(["L", "placement"])
+    if at_rest is not None:
+        per_df = per_df.join(at_rest.select("L", "placement", "at_rest"), on=["L", "placement"],
+                             how="left").with_columns(pl.col("at_rest").fill_null(False))
+    else:
+        per_df = per_df.with_columns(at_rest=pl.lit(True))
     rows = []
-    for (L,), g in per_df.group_by(["L"], maintain_order=True):
+    for (L,), g in per_df.filter(pl.col("at_rest")).group_by(["L"], maintain_order=True):
         x = np.log10(g["Pe_star_d"].drop_nans().to_numpy())
         n = len(x)
         m = float(x.mean()) if n else math.nan
@@ -261,20 +273,23 @@ def main() -> None:
         "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
     v_unit = {L: cfg.M * cfg.eps / L for L in LS}
     s = summary(b, v_unit)
-    per, agg = thresholds(s)
+    rs = rest(runs)
+    per, agg = thresholds(s, rs)
     sv = summary(drive_blocks(runs, "viscous"), v_unit)
-    perv, aggv = thresholds(sv)
+    perv, aggv = thresholds(sv, rs)
     plot(s, per, perv, DOCS / "yielding_fss.png")
     # one row per (clock, L, placement, drive) for `rustdrops phase-diagram` (the seeds are the
     # placements; V_drive: the drive-driven V_par of the window's last block, units of V; gamma2
     # is not measured on these windows)
     pts = pl.concat([t.with_columns(clock=pl.lit(c)) for c, t in (("flow", s), ("viscous", sv))])
+    pts = pts.join(rs.select("L", "placement", "at_rest"), on=["L", "placement"], how="left")
     pts.with_columns(d=pl.lit(0.5), Pe=pl.col("Pe_d") / 0.5, seed=pl.col("placement"),
                      V_drive=pl.col("mob_last") * pl.col("Pe_d") / 0.5,
                      gamma2=pl.lit(math.nan)).write_parquet(Path(a.out) / "fss_points.parquet")
     with markdown():
-        print("## the aged states at rest: the last 5e5 at Pe = 0 (V_par in units of V)")
-        print(rest(runs))
+        print("## the aged states at rest: the last 5e5 at Pe = 0 (V_par in units of V; at_rest: "
+              f"|V_par| < {STUCK:g})")
+        print(rs)
         for clock, tab, p_, g_ in (("flow", s, per, agg), ("viscous", sv, perv, aggv)):
             print(f"\n# on the {clock} clock: window {WINDOW:.0e} (2e5 at Pe d = 3.2), blocks of "
                   f"{BLOCK:.1e}" + (", both x (L/128)^2 (eta / 680)" if clock == "viscous"
@@ -283,8 +298,9 @@ def main() -> None:
             print(tab)
             print("\n## the threshold per placement (alpha = 1, log-linear between drives)")
             print(p_)
-            print("\n## per L: geometric mean of Pe*d over placements, +- one standard error "
-                  "(lo, hi), sigma_y = 0.1 Pe*d sigma/R, spread = max - min of log10 Pe*d")
+            print("\n## per L: geometric mean of Pe*d over the placements at rest, +- one "
+                  "standard error (lo, hi), sigma_y = 0.1 Pe*d sigma/R, spread = max - min of "
+                  "log10 Pe*d")
             print(g_)
 
 
