@@ -51,9 +51,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import polars as pl
 import rustdrops
-from aging import _read, finish, rest_histories
+from aging import finish, rest_histories
 from analyse import markdown
-from creep import BLOCK, blocks
+from creep import BLOCK, blocks, velocity
 from creep import series as series128
 
 HERE = Path(__file__).parent
@@ -77,12 +77,11 @@ def runs_of(root: Path) -> dict[float, Path]:
             if not (c.parent / "error.txt").exists()}
 
 
-def mean_v(run: Path) -> tuple[np.ndarray, np.ndarray]:
-    cfg = rustdrops.Config.load(run / "config.toml")
-    tr = _read(run, "trajectory", ["t", "droplet", "vx"]).filter(
-        ~pl.col("droplet").is_in(list(cfg.frozen or ())))
-    g = tr.group_by("t").agg(pl.col("vx").mean()).sort("t")
-    return g["t"].to_numpy(), g["vx"].to_numpy() / (cfg.M * cfg.eps / cfg.L)
+def v_units(runs: Path) -> dict[int, float]:
+    """The velocity unit V = M eps / L at each L (M, eps from a stage-8 run: the same at all L)."""
+    cfg = rustdrops.Config.load(next(runs.glob(
+        "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
+    return {L: cfg.M * cfg.eps / L for L in LS}
 
 
 def rest(runs: Path) -> pl.DataFrame:
@@ -93,7 +92,7 @@ def rest(runs: Path) -> pl.DataFrame:
             if r is None:
                 continue
             try:
-                t, v = mean_v(r)
+                t, v = velocity(r)
             except ValueError:
                 continue
             for lo in np.arange(0.0, t[-1], 5e4):
@@ -269,9 +268,7 @@ def main() -> None:
         return
     Path(a.out).mkdir(parents=True, exist_ok=True)
     b.write_parquet(Path(a.out) / "fss.parquet")
-    cfg = rustdrops.Config.load(next(runs.glob(
-        "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
-    v_unit = {L: cfg.M * cfg.eps / L for L in LS}
+    v_unit = v_units(runs)
     s = summary(b, v_unit)
     rs = rest(runs)
     per, agg = thresholds(s, rs)

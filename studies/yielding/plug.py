@@ -114,10 +114,7 @@ def main() -> None:
     ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
     a = ap.parse_args()
     runs = Path(a.runs)
-    cfg0 = rustdrops.Config.load(next(runs.glob(
-        "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
-    per, _ = fss.thresholds(fss.summary(fss.drive_blocks(runs),
-                                        {L: cfg0.M * cfg0.eps / L for L in fss.LS}))
+    per, _ = fss.thresholds(fss.summary(fss.drive_blocks(runs), fss.v_units(runs)))
     pe_star_d = {r["placement"]: r["Pe_star_d"] for r in
                  per.filter(pl.col("L") == 128).iter_rows(named=True)}
     rows, prof = [], []
