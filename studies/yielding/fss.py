@@ -200,6 +200,16 @@ def crossing(peds: np.ndarray, alpha: np.ndarray) -> tuple[float, str]:
     return math.nan, "not monotone"
 
 
+def censored_median(x: np.ndarray, brackets: list[str]) -> float:
+    """The median over placements, those with no crossing counted on their side of the drives
+    run ("Pe*d <= a": below every crossing; "Pe*d > b": above); nan if the middle one is such a
+    bound (the geometric mean and its error use the crossings only)."""
+    v = [(-math.inf if b.startswith("Pe*d <=") else math.inf) if math.isnan(a) else a
+         for a, b in zip(x, brackets, strict=True)]
+    m = float(np.median(v)) if v else math.nan
+    return m if math.isfinite(m) else math.nan
+
+
 def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
                ) -> tuple[pl.DataFrame, pl.DataFrame]:
     """Per placement, and per L over the placements whose aged state was at rest (all, without
@@ -221,6 +231,8 @@ def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
         per_df = per_df.with_columns(at_rest=pl.lit(True))
     rows = []
     for (L,), g in per_df.filter(pl.col("at_rest")).group_by(["L"], maintain_order=True):
+        med = {k: censored_median(g[k].to_numpy(), g[b].to_list())
+               for k, b in (("Pe_star_d", "bracket"), ("Pe_star_d_nonlinear", "bracket_nonlinear"))}
         x = np.log10(g["Pe_star_d"].drop_nans().to_numpy())
         n = len(x)
         m = float(x.mean()) if n else math.nan
@@ -229,7 +241,8 @@ def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
         rows.append(dict(L=L, n=n, Pe_star_d=10 ** m, lo=10 ** (m - se), hi=10 ** (m + se),
                          sigma_y=0.1 * 10 ** m, spread=float(x.max() - x.min()) if n else math.nan,
                          n_nonlinear=len(xn),
-                         Pe_star_d_nonlinear=10 ** float(xn.mean()) if len(xn) else math.nan))
+                         Pe_star_d_nonlinear=10 ** float(xn.mean()) if len(xn) else math.nan,
+                         median=med["Pe_star_d"], median_nonlinear=med["Pe_star_d_nonlinear"]))
     return per_df, pl.DataFrame(rows).sort("L")
 
 
@@ -295,9 +308,10 @@ def main() -> None:
             print(tab)
             print("\n## the threshold per placement (alpha = 1, log-linear between drives)")
             print(p_)
-            print("\n## per L: geometric mean of Pe*d over the placements at rest, +- one "
+            print("\n## per L: geometric mean of the crossings over the placements at rest, +- one "
                   "standard error (lo, hi), sigma_y = 0.1 Pe*d sigma/R, spread = max - min of "
-                  "log10 Pe*d")
+                  "log10 Pe*d; median: over all placements at rest, those without a crossing on "
+                  "their side")
             print(g_)
 
 
