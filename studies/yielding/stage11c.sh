@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Stage 11 and 12 at L = 128, placement 4 only: stage11b.sh's second lane, stopped by hand in its
-# relaxation on 2026-12-21 to leave the cores to stage 11 (logs/stage11b_s4.log: exit 143) and
-# restarted here from scratch at a lower priority (docs/yielding.md, section 8.6):
+# relaxation on 2026-12-21 to leave the cores to stage 11 (logs/stage11b_s4.log: exit 143),
+# restarted here; run twice that day, the second run resuming from the first's checkpoint
+# (docs/yielding.md, section 8.6):
 #   RUSTDROPS=.venv/bin/rustdrops nohup nice -n 10 bash studies/yielding/stage11c.sh &
 set -uo pipefail
 cd "$(dirname "$0")/../.."
