@@ -102,14 +102,21 @@ def series(runs: Path) -> pl.DataFrame:
     return pl.DataFrame(rows)
 
 
+def local_exponent(t: np.ndarray, mob: np.ndarray, start: float) -> float:
+    """alpha of mob ~ t^-alpha fitted over the blocks from the fraction `start` of the series
+    on (nan unless at least two blocks there, all with positive mobility)."""
+    h = int(start * len(mob))
+    if len(mob) - h < 2 or not (mob[h:] > 0).all():
+        return float("nan")
+    return float(-np.polyfit(np.log(t[h:]), np.log(mob[h:]), 1)[0])
+
+
 def summary(b: pl.DataFrame, v_unit_t: float) -> pl.DataFrame:
     rows = []
     for (s, ped), g in b.group_by(["placement", "Pe_d"], maintain_order=True):
         g = g.sort("t_lo")
         mob, t = g["mob"].to_numpy(), g["t_mid"].to_numpy()
-        h = len(mob) // 2
-        ok = (mob[h:] > 0).all() and len(mob) - h >= 2
-        alpha = (-np.polyfit(np.log(t[h:]), np.log(mob[h:]), 1)[0] if ok else float("nan"))
+        alpha = local_exponent(t, mob, 0.5)
         pe = g["Pe"][0]
         rows.append(dict(placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + BLOCK),
                          mob_first=float(mob[0]), mob_last=float(mob[-1]),

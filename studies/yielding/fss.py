@@ -53,7 +53,7 @@ import polars as pl
 import rustdrops
 from aging import finish, rest_histories
 from analyse import markdown
-from creep import BLOCK, blocks, velocity
+from creep import BLOCK, blocks, local_exponent, velocity
 from creep import series as series128
 
 HERE = Path(__file__).parent
@@ -150,16 +150,11 @@ def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
     rows = []
     for (L, s, ped), g in b.group_by(["L", "placement", "Pe_d"], maintain_order=True):
         mob, t = g["mob"].to_numpy(), g["t_mid"].to_numpy()
-        h = len(mob) // 2
-        ok = (mob[h:] > 0).all() and len(mob) - h >= 2
-        alpha = -np.polyfit(np.log(t[h:]), np.log(mob[h:]), 1)[0] if ok else math.nan
-        q = 3 * len(mob) // 4
-        okq = (mob[q:] > 0).all() and len(mob) - q >= 2
-        alpha_q = -np.polyfit(np.log(t[q:]), np.log(mob[q:]), 1)[0] if okq else math.nan
         blk = float(g["block"][0])
         rows.append(dict(L=L, placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + blk),
-                         mob_first=float(mob[0]), mob_last=float(mob[-1]), alpha=float(alpha),
-                         alpha_last_quarter=float(alpha_q),
+                         mob_first=float(mob[0]), mob_last=float(mob[-1]),
+                         alpha=local_exponent(t, mob, 0.5),
+                         alpha_last_quarter=local_exponent(t, mob, 0.75),
                          dx_sites=float(g["dV"].sum() * blk * v_unit[L])))
     out = pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
     return out.with_columns(nonlinear=pl.Series([nonlinearity(b, r, v_unit)
@@ -167,17 +162,17 @@ def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
 
 
 def nonlinearity(b: pl.DataFrame, r: dict, v_unit: dict[int, float]) -> float:
-    """A point's displacement per unit drive over its window, over the same at the reference
-    drive REF_PED on the same state and window: 1 in the linear (creep-compliance) response,
-    above 1 once the drive yields the packing more than in proportion."""
-    def dx(ped: float) -> float:
-        g = b.filter((pl.col("L") == r["L"]) & (pl.col("placement") == r["placement"])
-                     & (pl.col("Pe_d") == ped) & (pl.col("t_lo") + pl.col("block")
-                                                   <= r["t_end"] + 1.0))
-        if g.is_empty() or float(g["t_lo"].max() + g["block"][0]) < r["t_end"] - 1.0:
-            return math.nan
-        return float((g["dV"] * g["block"]).sum() * v_unit[r["L"]]) / ped
-    return dx(r["Pe_d"]) / dx(REF_PED)
+    """A point's displacement per unit drive over its window (``dx_sites``), over the same at
+    the reference drive REF_PED on the same state, summed over the same window: 1 in the linear
+    (creep-compliance) response, above 1 once the drive yields the packing more than in
+    proportion."""
+    g = b.filter((pl.col("L") == r["L"]) & (pl.col("placement") == r["placement"])
+                 & (pl.col("Pe_d") == REF_PED)
+                 & (pl.col("t_lo") + pl.col("block") <= r["t_end"] + 1.0))
+    if g.is_empty() or float(g["t_lo"].max() + g["block"][0]) < r["t_end"] - 1.0:
+        return math.nan
+    ref = float((g["dV"] * g["block"]).sum() * v_unit[r["L"]]) / REF_PED
+    return r["dx_sites"] / r["Pe_d"] / ref
 
 
 def crossing(peds: np.ndarray, alpha: np.ndarray) -> tuple[float, str]:

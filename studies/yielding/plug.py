@@ -46,29 +46,28 @@ DOCS = HERE.parent.parent / "docs" / "figures"
 PLUG_LOSS = 0.1  # the plug ends where u has lost this share of its centre-to-wall drop
 
 
-def points(runs: Path, s: int) -> list[tuple[float, Path, Path, float]]:
-    """(Pe, point, control, t0) for placement s; t0: where the point's window starts in the
-    control's clock (stage 9 continues stage 8 from its final state, and so does its
-    control)."""
+def points(runs: Path, s: int) -> list[tuple[float, Path, Path]]:
+    """(Pe, point, control) for placement s; each control covers its point's window on the same
+    clock (stage 9 continues stage 8 from its final state, and so does its control)."""
     out = []
     ctrl10 = runs_of(runs / "stage10_bracket_phi0.9" / f"s{s}")
     for pe, d in runs_of(runs / "stage13_named_phi0.9" / f"s{s}").items():
         if 0.0 in ctrl10:
-            out.append((pe, d, ctrl10[0.0], 0.0))
+            out.append((pe, d, ctrl10[0.0]))
     for fam, pes in (("stage9_creep_phi0.9", (1.6,)), ("stage10_bracket_phi0.9", (3.2,)),
                      ("stage8_aged_phi0.9", (6.4,))):
         by = runs_of(runs / fam / f"s{s}")
         for pe in pes:
             if pe in by and 0.0 in by:
-                out.append((pe, by[pe], by[0.0], 0.0))
+                out.append((pe, by[pe], by[0.0]))
     return sorted(out, key=lambda p: p[0])
 
 
-def unaged(runs: Path, s: int) -> list[tuple[float, Path, Path, float]]:
+def unaged(runs: Path, s: int) -> list[tuple[float, Path, Path]]:
     """Stage 5's flowing points (Pe d = 0.8, 3.2, 2e5 after the 5e5 relaxation, before the
     packing aged) and their control, the same analysis for contrast."""
     by = runs_of(runs / "stage5_rough_stokes_phi0.9" / f"s{s}")
-    return [(pe, by[pe], by[0.0], 0.0) for pe in (1.6, 6.4) if pe in by and 0.0 in by]
+    return [(pe, by[pe], by[0.0]) for pe in (1.6, 6.4) if pe in by and 0.0 in by]
 
 
 def profile(run: Path, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -118,7 +117,7 @@ def main() -> None:
     pe_star_d = {r["placement"]: r["Pe_star_d"] for r in
                  per.filter(pl.col("L") == 128).iter_rows(named=True)}
     rows, prof = [], []
-    todo = [(k, st, *p_[:3]) for k in (0, 1, 2)
+    todo = [(k, st, *p_) for k in (0, 1, 2)
             for st, f in (("aged", points), ("unaged", unaged)) for p_ in f(runs, k)]
     for s, state, pe, point, ctrl in todo:
         cfg = rustdrops.Config.load(point / "config.toml")
