@@ -51,6 +51,7 @@ import numpy as np
 import polars as pl
 import rustdrops
 from analyse import markdown
+from fss import runs_of
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
@@ -102,16 +103,14 @@ def running(t: np.ndarray, v: np.ndarray, width: float) -> tuple[np.ndarray, np.
 
 
 def aged_runs(runs: Path, s: int) -> list[tuple[float, Path]]:
-    """(Pe, run) of placement s's aged, driven runs at L = 128 (finished only)."""
+    """(Pe, run) of placement s's aged, driven runs at L = 128 (finished only; fss.runs_of
+    leaves out the runs the engine stopped)."""
     out = []
     for fam, pes in (("stage9_creep_phi0.9", (1.6,)), ("stage10_bracket_phi0.9", (3.2,)),
                      ("stage8_aged_phi0.9", (6.4,)), ("stage13_named_phi0.9", None)):
-        for c in sorted((runs / fam / f"s{s}").glob("*/Pe=*/seed=*/t_sim=*/config.toml")):
-            pe = rustdrops.Config.load(c).Pe
-            done = ((c.parent / "trajectory.parquet").is_file()
-                    and not (c.parent / "error.txt").exists())  # not stopped by the engine
-            if pe > 0 and (pes is None or pe in pes) and done:
-                out.append((pe, c.parent))
+        out += [(pe, d) for pe, d in runs_of(runs / fam / f"s{s}").items()
+                if pe > 0 and (pes is None or pe in pes)
+                and (d / "trajectory.parquet").is_file()]
     return sorted(out)
 
 
@@ -170,8 +169,8 @@ def aged_main(runs: Path) -> None:
     fig.savefig(DOCS / "yielding_stick_slip_aged.png", dpi=120)
     plt.close(fig)
     with markdown():
-        print(f"## the aged packings near their threshold: advances over blocks of "
-              f"{SLIP_BLOCK:.0e}, the second half of each run")
+        print("## the aged packings near their threshold: advances over blocks of "
+              + " and ".join(f"{b:.0e}" for b in AGED_BLOCKS) + ", the second half of each run")
         print(pl.DataFrame(rows).sort(["block", "Pe", "placement"], descending=[True, False,
                                                                                  False]))
 
