@@ -241,3 +241,37 @@ def test_frozen_droplets_take_the_push_of_the_mobile_ones(mean_force: str) -> No
     assert drag == pytest.approx(given, abs=0.05 * abs(net[0]))
     with pytest.raises(ConfigError, match="mean_force"):
         rustdrops.Config(mean_force="sometimes")
+
+
+def test_the_interface_clock_maps_one_deformability_onto_another() -> None:
+    """With eta fixed, F / alpha depends on d = eps / alpha only through the overlap's weight,
+    the velocity unit M eps / L makes the drive's speed over M alpha equal Pe d / L, and the
+    droplets' flow is alpha / eta times a d-free solve: so without an overlap (one mobile
+    droplet, a frozen one out of its reach) the run at (d, Pe) for t is the run at (2d, Pe / 2)
+    for 2t with dt doubled, step for step (docs/yielding.md, section 8.8: the clock on which
+    stages 14 and 15 compare d). Halving the drive alone breaks it."""
+    def run(d: float, Pe: float, dt: float, t: float,
+            second: tuple[float, float] = (72.0, 9.0)) -> rustdrops.Simulation:
+        s = rustdrops.Simulation(rustdrops.Config(
+            L=48, Lx=96, centers=[(20.0, 22.0), second], frozen=[1], d=d, Pe=Pe, dt=dt,
+            flow="stokes", t_relax=0, dynamics="cahn-hilliard"))
+        s.advance(t)
+        return s
+
+    a, b = run(0.5, 10.0, 0.5, 2000.0), run(1.0, 5.0, 1.0, 4000.0)
+    assert a.step_count == b.step_count == 4000
+    pa_, pb = a.field(0), b.field(0)
+    moved = np.abs(pa_ - run(0.5, 10.0, 0.5, 0.0).field(0)).max()
+    assert moved > 0.1                                       # the droplet has moved and deformed
+    assert np.abs(pa_ - pb).max() < 1e-9 * moved
+    ra, rb = a.observe().to_pylist()[0], b.observe().to_pylist()[0]
+    assert ra["x"] == pytest.approx(rb["x"], abs=1e-9)
+    assert ra["y"] == pytest.approx(rb["y"], abs=1e-9)
+    (uxa, _), (uxb, _) = a.velocity(), b.velocity()
+    assert np.abs(uxa - 2.0 * uxb).max() < 1e-9 * np.abs(uxa).max()  # u / alpha is the same
+    c = run(1.0, 10.0, 1.0, 4000.0)                          # the same drive in lattice units
+    assert np.abs(pa_ - c.field(0)).max() > 1e-3 * moved
+    # a frozen droplet within reach: the overlap's weight d is what is left of d
+    touch = (34.0, 22.0)
+    e, f = run(0.5, 10.0, 0.5, 2000.0, touch), run(1.0, 5.0, 1.0, 4000.0, touch)
+    assert np.abs(e.field(0) - f.field(0)).max() > 1e-3 * moved

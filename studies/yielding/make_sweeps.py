@@ -61,6 +61,10 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   aged protocol at L = 64, 96 (finite size; placements 0-2) and at L = 128 (placements 3, 4):
   each placement relaxed 5e5 and aged at Pe = 0 to 4.5e6 after placing, then Pe d = 0.2, 0.8,
   1.6 (4e5), 3.2 (2e5) and the control from it;
+* stage14_age_d<d>_phi0.9_s<seed>.toml, stage15_aged_d<d>_phi0.9_s<seed>.toml: the aged
+  protocol at d = 0.1 and 2 (L = 128, placements 0-2), every time (relaxation, age, windows,
+  sampling) x d / 0.5: the same M alpha t as d = 0.5's; stage 15 drives each aged state at
+  Pe d = 0.2, 0.8, 1.6, 3.2 beside its control (and, at d = 0.1, the paper's Pe = 9.44, 47.1);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -111,6 +115,14 @@ T_BRACKET = 400000  # stage 10: Pe d = 1.6 from the three aged states, beside it
 T_NAMED = {0.62: 400000, 3.14: 400000, 15.7: 200000}  # stage 13: the paper's d = 0.5 points
 T_AGE11 = 4000000  # stage 11: finite size, after the 5e5 relaxation (4.5e6 after placing)
 FSS_L = (64, 96)
+# stages 14, 15: the aged protocol at d = 0.1 and 2 on the clock of the interface, M alpha t
+# (alpha = eps / d): with eta fixed the model in M alpha t depends on d only through the
+# overlap's weight and on the drive only through Pe d (docs/yielding.md, section 8.8), so
+# every time is d / 0.5 times the d = 0.5 one
+DS_AGED = (0.1, 2.0)
+# box sides: at d = 2 a 32-site box let a droplet of placement 0 escape at t = 6964 of the
+# relaxation (soft droplets squeezed by the dense placement); 36 and 40 held it to 1.6e4
+L_SUB_AGED = {0.1: 32, 2.0: 36}
 EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
 
@@ -534,6 +546,41 @@ def main() -> None:
                                            "aged.bin"}},
                   f"stage 12: finite size, L = {L}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 "
                   "and the control from stage 11's aged state")
+            names.append(n)
+    # stages 14 and 15 (docs/yielding.md, section 8.8): sigma_y against d. The d = 0.5 aged
+    # protocol (relaxed 5e5, aged at Pe = 0 to 4.5e6 after placing, windows 4e5 and 2e5 at Pe d
+    # = 3.2) with every time x d / 0.5, on the L = 128 placements 0-2 (the d = 0.5 thresholds
+    # of section 8.6: a paired comparison); one box side per d throughout (start_from keeps it)
+    for d in DS_AGED:
+        k = d / 0.5
+        for s in SEEDS:
+            b = base(num, "stokes", d=d, seed=s, packing_fraction=0.9,
+                     L_sub=L_SUB_AGED[d], **scenes.rough_scene(0.9, s))
+            b.update(sample_every=round(200 * k), overlap_every=round(10000 * k),
+                     snapshot_every=round(50000 * k))
+            tag = f"d{d}_phi0.9_s{s}"
+            n = f"stage14_age_{tag}"
+            write(od, n, f"stage14_age_phi0.9/d{d}/s{s}",
+                  {"base": {**b, "t_relax": round(T_RELAX2 * k), "t_sim": round(T_AGE11 * k),
+                            "Pe": 0.0},
+                   "sweep": {"layout": LAYOUT, "keep_final_state": True}},
+                  f"stage 14: d = {d}, placement {s}, relaxed {T_RELAX2 * k:.1e} and aged "
+                  f"{T_AGE11 * k:.1e} at Pe = 0 (d = 0.5's 5e5 and 4e6 x d / 0.5)")
+            names.append(n)
+            long = [0.0] + [pe_of(x, d) for x in (0.2, 0.8, 1.6)]
+            short = [pe_of(3.2, d)]
+            for pe in NAMED.get(d, ()):
+                (short if pe * d > 3.2 else long).append(pe)
+            n = f"stage15_aged_{tag}"
+            write(od, n, f"stage15_aged_phi0.9/d{d}/s{s}",
+                  {"base": {**b, "t_relax": 0},
+                   "points": [{"t_sim": round(T_BRACKET * k), "Pe": sorted(long)},
+                              {"t_sim": round(T_STAGE2_SHORT * k), "Pe": sorted(short)}],
+                   "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                             "start_from": f"studies/yielding/runs/_kept/stage14_{tag}_"
+                                           "aged.bin"}},
+                  f"stage 15: d = {d}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 and the "
+                  "control from stage 14's aged state, windows x d / 0.5")
             names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
