@@ -146,32 +146,34 @@ def drive_blocks(runs: Path, clock: str = "flow") -> pl.DataFrame:
         ["L", "placement", "Pe_d", "t_lo"])
 
 
-def summary(b: pl.DataFrame, v_unit: dict[int, float]) -> pl.DataFrame:
+def summary(b: pl.DataFrame, v_unit: dict, key: str = "L") -> pl.DataFrame:
+    """Per (key, placement, Pe d): key is the family column (L here; d in dscale.py), v_unit
+    the velocity unit V = M eps / L of each key's value."""
     rows = []
-    for (L, s, ped), g in b.group_by(["L", "placement", "Pe_d"], maintain_order=True):
+    for (k, s, ped), g in b.group_by([key, "placement", "Pe_d"], maintain_order=True):
         mob, t = g["mob"].to_numpy(), g["t_mid"].to_numpy()
         blk = float(g["block"][0])
-        rows.append(dict(L=L, placement=s, Pe_d=ped, t_end=float(g["t_lo"][-1] + blk),
-                         mob_first=float(mob[0]), mob_last=float(mob[-1]),
-                         alpha=local_exponent(t, mob, 0.5),
-                         alpha_last_quarter=local_exponent(t, mob, 0.75),
-                         dx_sites=float(g["dV"].sum() * blk * v_unit[L])))
-    out = pl.DataFrame(rows).sort(["L", "Pe_d", "placement"])
-    return out.with_columns(nonlinear=pl.Series([nonlinearity(b, r, v_unit)
+        rows.append({key: k, "placement": s, "Pe_d": ped, "t_end": float(g["t_lo"][-1] + blk),
+                     "mob_first": float(mob[0]), "mob_last": float(mob[-1]),
+                     "alpha": local_exponent(t, mob, 0.5),
+                     "alpha_last_quarter": local_exponent(t, mob, 0.75),
+                     "dx_sites": float(g["dV"].sum() * blk * v_unit[k])})
+    out = pl.DataFrame(rows).sort([key, "Pe_d", "placement"])
+    return out.with_columns(nonlinear=pl.Series([nonlinearity(b, r, v_unit, key)
                                                  for r in out.iter_rows(named=True)]))
 
 
-def nonlinearity(b: pl.DataFrame, r: dict, v_unit: dict[int, float]) -> float:
+def nonlinearity(b: pl.DataFrame, r: dict, v_unit: dict, key: str = "L") -> float:
     """A point's displacement per unit drive over its window (``dx_sites``), over the same at
     the reference drive REF_PED on the same state, summed over the same window: 1 in the linear
     (creep-compliance) response, above 1 once the drive yields the packing more than in
     proportion."""
-    g = b.filter((pl.col("L") == r["L"]) & (pl.col("placement") == r["placement"])
+    g = b.filter((pl.col(key) == r[key]) & (pl.col("placement") == r["placement"])
                  & (pl.col("Pe_d") == REF_PED)
                  & (pl.col("t_lo") + pl.col("block") <= r["t_end"] + 1.0))
     if g.is_empty() or float(g["t_lo"].max() + g["block"][0]) < r["t_end"] - 1.0:
         return math.nan
-    ref = float((g["dV"] * g["block"]).sum() * v_unit[r["L"]]) / REF_PED
+    ref = float((g["dV"] * g["block"]).sum() * v_unit[r[key]]) / REF_PED
     return r["dx_sites"] / r["Pe_d"] / ref
 
 
@@ -205,27 +207,27 @@ def censored_median(x: np.ndarray, brackets: list[str]) -> float:
     return m if math.isfinite(m) else math.nan
 
 
-def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
+def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None, key: str = "L"
                ) -> tuple[pl.DataFrame, pl.DataFrame]:
-    """Per placement, and per L over the placements whose aged state was at rest (all, without
-    ``at_rest``)."""
+    """Per placement, and per L (key) over the placements whose aged state was at rest (all,
+    without ``at_rest``)."""
     per = []
-    for (L, pl_), g in s.group_by(["L", "placement"], maintain_order=True):
+    for (L, pl_), g in s.group_by([key, "placement"], maintain_order=True):
         g = g.filter(pl.col("alpha").is_not_nan())
         x, txt = crossing(g["Pe_d"].to_numpy(), g["alpha"].to_numpy())
         # the same crossing for the displacement's departure from proportionality (nonlinear
         # rising through NONLINEAR, written as a quantity falling through 1)
         xn, txtn = crossing(g["Pe_d"].to_numpy(), 1.0 + NONLINEAR - g["nonlinear"].to_numpy())
-        per.append(dict(L=L, placement=pl_, Pe_star_d=x, bracket=txt, Pe_star_d_nonlinear=xn,
-                        bracket_nonlinear=txtn))
-    per_df = pl.DataFrame(per).sort(["L", "placement"])
+        per.append({key: L, "placement": pl_, "Pe_star_d": x, "bracket": txt,
+                    "Pe_star_d_nonlinear": xn, "bracket_nonlinear": txtn})
+    per_df = pl.DataFrame(per).sort([key, "placement"])
     if at_rest is not None:
-        per_df = per_df.join(at_rest.select("L", "placement", "at_rest"), on=["L", "placement"],
+        per_df = per_df.join(at_rest.select(key, "placement", "at_rest"), on=[key, "placement"],
                              how="left").with_columns(pl.col("at_rest").fill_null(False))
     else:
         per_df = per_df.with_columns(at_rest=pl.lit(True))
     rows = []
-    for (L,), g in per_df.filter(pl.col("at_rest")).group_by(["L"], maintain_order=True):
+    for (L,), g in per_df.filter(pl.col("at_rest")).group_by([key], maintain_order=True):
         med = {k: censored_median(g[k].to_numpy(), g[b].to_list())
                for k, b in (("Pe_star_d", "bracket"), ("Pe_star_d_nonlinear", "bracket_nonlinear"))}
         x = np.log10(g["Pe_star_d"].drop_nans().to_numpy())
@@ -233,12 +235,13 @@ def thresholds(s: pl.DataFrame, at_rest: pl.DataFrame | None = None
         m = float(x.mean()) if n else math.nan
         se = float(x.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
         xn = np.log10(g["Pe_star_d_nonlinear"].drop_nans().to_numpy())
-        rows.append(dict(L=L, n=n, Pe_star_d=10 ** m, lo=10 ** (m - se), hi=10 ** (m + se),
-                         sigma_y=0.1 * 10 ** m, spread=float(x.max() - x.min()) if n else math.nan,
-                         n_nonlinear=len(xn),
-                         Pe_star_d_nonlinear=10 ** float(xn.mean()) if len(xn) else math.nan,
-                         median=med["Pe_star_d"], median_nonlinear=med["Pe_star_d_nonlinear"]))
-    return per_df, pl.DataFrame(rows).sort("L")
+        rows.append({key: L, "n": n, "Pe_star_d": 10 ** m, "lo": 10 ** (m - se),
+                     "hi": 10 ** (m + se), "sigma_y": 0.1 * 10 ** m,
+                     "spread": float(x.max() - x.min()) if n else math.nan,
+                     "n_nonlinear": len(xn),
+                     "Pe_star_d_nonlinear": 10 ** float(xn.mean()) if len(xn) else math.nan,
+                     "median": med["Pe_star_d"], "median_nonlinear": med["Pe_star_d_nonlinear"]})
+    return per_df, pl.DataFrame(rows).sort(key)
 
 
 def plot(s: pl.DataFrame, per: pl.DataFrame, perv: pl.DataFrame, path: Path) -> None:

@@ -107,6 +107,39 @@ def shape(s: np.ndarray, u: np.ndarray, h: float, r: float) -> dict:
             "share_top2": float(top2)}
 
 
+def fold(point: Path, ctrl: Path, pe_star_d: float, **label: object
+         ) -> tuple[list[dict], list[dict]]:
+    """A point's drive-driven profiles over its run's second half, less its control's over the
+    same window, folded about the centreline: (the shape rows of the droplets and the fluid,
+    the profile rows), each row starting with ``label``; empty while the window has no
+    samples. ``pe_star_d``: the placement's threshold, for the continuum plug ``yp_pred``."""
+    cfg = rustdrops.Config.load(point / "config.toml")
+    lo, hi = cfg.t_sim / 2, cfg.t_sim
+    try:
+        y, ud, uf = profile(point, lo, hi)
+        yc, udc, ufc = profile(ctrl, lo, hi)
+    except ValueError:
+        return [], []  # no samples in the window yet
+    if y.size != yc.size or y.size == 0:
+        return [], []
+    v = cfg.Pe * cfg.M * cfg.eps / cfg.L
+    ud, uf = (ud - udc) / v, (uf - ufc) / v
+    h = cfg.L / 2
+    sfold = np.abs(y - h)
+    order = np.argsort(sfold, kind="stable")
+    # fold: the mean of the two rows at the same distance from the centreline
+    sf, udf, uff = (sfold[order].reshape(-1, 2).mean(axis=1),
+                    ud[order].reshape(-1, 2).mean(axis=1),
+                    uf[order].reshape(-1, 2).mean(axis=1))
+    ped = round(cfg.Pe * cfg.d, 4)
+    pred = min(h * pe_star_d / ped, h)
+    rows = [dict(**label, Pe_d=ped, profile=what, window=f"{lo:.0e}-{hi:.0e}", yp_pred=pred,
+                 **shape(sf, u, h, cfg.R)) for what, u in (("droplets", udf), ("fluid", uff))]
+    prof = [dict(**label, s=float(a_), u_droplets=float(b_), u_fluid=float(c_))
+            for a_, b_, c_ in zip(sf, udf, uff, strict=True)]
+    return rows, prof
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
@@ -120,33 +153,9 @@ def main() -> None:
     todo = [(k, st, *p_) for k in (0, 1, 2)
             for st, f in (("aged", points), ("unaged", unaged)) for p_ in f(runs, k)]
     for s, state, pe, point, ctrl in todo:
-        cfg = rustdrops.Config.load(point / "config.toml")
-        lo, hi = cfg.t_sim / 2, cfg.t_sim
-        try:
-            y, ud, uf = profile(point, lo, hi)
-            yc, udc, ufc = profile(ctrl, lo, hi)
-        except ValueError:
-            continue  # no samples in the window yet
-        if y.size != yc.size or y.size == 0:
-            continue
-        v = cfg.Pe * cfg.M * cfg.eps / cfg.L
-        ud, uf = (ud - udc) / v, (uf - ufc) / v
-        h = cfg.L / 2
-        sfold = np.abs(y - h)
-        order = np.argsort(sfold, kind="stable")
-        # fold: the mean of the two rows at the same distance from the centreline
-        sf, udf, uff = (sfold[order].reshape(-1, 2).mean(axis=1),
-                        ud[order].reshape(-1, 2).mean(axis=1),
-                        uf[order].reshape(-1, 2).mean(axis=1))
-        ped = round(pe * cfg.d, 4)
-        pred = min(h * pe_star_d.get(s, math.nan) / ped, h)
-        for what, u in (("droplets", udf), ("fluid", uff)):
-            rows.append(dict(state=state, placement=s, Pe=pe, Pe_d=ped, profile=what,
-                             window=f"{lo:.0e}-"
-                             f"{hi:.0e}", yp_pred=pred, **shape(sf, u, h, cfg.R)))
-        prof += [dict(state=state, placement=s, Pe=pe, s=float(a_), u_droplets=float(b_),
-                      u_fluid=float(c_))
-                 for a_, b_, c_ in zip(sf, udf, uff, strict=True)]
+        r, f = fold(point, ctrl, pe_star_d.get(s, math.nan), state=state, placement=s, Pe=pe)
+        rows += r
+        prof += f
     if not rows:
         print(f"no aged driven runs under {runs}")
         return
