@@ -65,6 +65,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   protocol at d = 0.1 and 2 (L = 128, placements 0-2), every time (relaxation, age, windows,
   sampling) x d / 0.5: the same M alpha t as d = 0.5's; stage 15 drives each aged state at
   Pe d = 0.2, 0.8, 1.6, 3.2 beside its control (and, at d = 0.1, the paper's Pe = 9.44, 47.1);
+* stage14c_age_d0.1_phi0.9_s<seed>.toml, stage15c_aged_d0.1_phi0.9_s<seed>.toml: d = 0.1 aged on
+  to 4.5e6 after placing in lattice time, and driven over d = 0.5's windows in lattice time;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -123,6 +125,13 @@ DS_AGED = (0.1, 2.0)
 # box sides: at d = 2 a 32-site box let a droplet of placement 0 escape at t = 6964 of the
 # relaxation (soft droplets squeezed by the dense placement); 36 and 40 held it to 1.6e4
 L_SUB_AGED = {0.1: 32, 2.0: 36}
+# stages 14c, 15c: d = 0.1 aged on the lattice clock instead. Its state after stage 14 (9e5 after
+# placing) still crept at 0.03-0.12 V at Pe = 0 (section 8.8): the overlap's clock M eps t, which
+# is the lattice time at every d, is the slower one at d < 0.5, so stage 14c ages it on to
+# 4.5e6 after placing (d = 0.5's age in lattice time) and stage 15c drives it over d = 0.5's
+# windows in lattice time (4e5, 2e5 at Pe d >= 3.2), sampled finely enough for both clocks
+T_AGE14C = 3600000
+SAMPLE_15C = 100
 EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
 
@@ -581,6 +590,36 @@ def main() -> None:
                                            "aged.bin"}},
                   f"stage 15: d = {d}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 and the "
                   "control from stage 14's aged state, windows x d / 0.5")
+            names.append(n)
+        if d >= 0.5:
+            continue
+        for s in SEEDS:
+            b = base(num, "stokes", d=d, seed=s, packing_fraction=0.9,
+                     L_sub=L_SUB_AGED[d], **scenes.rough_scene(0.9, s))
+            b["t_relax"] = 0
+            tag = f"d{d}_phi0.9_s{s}"
+            n = f"stage14c_age_{tag}"
+            write(od, n, f"stage14c_age_phi0.9/d{d}/s{s}",
+                  {"base": {**b, "t_sim": T_AGE14C, "Pe": 0.0},
+                   "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                             "start_from": f"studies/yielding/runs/_kept/stage14_{tag}_aged.bin"}},
+                  f"stage 14c: d = {d}, placement {s}: stage 14's aged state (9e5 after placing) "
+                  f"aged {T_AGE14C:.1e} more at Pe = 0, to 4.5e6 in lattice time")
+            names.append(n)
+            long = [0.0] + [pe_of(x, d) for x in (0.2, 0.8, 1.6)]
+            short = [pe_of(3.2, d)]
+            for pe in NAMED.get(d, ()):
+                (short if pe * d > 3.2 else long).append(pe)
+            n = f"stage15c_aged_{tag}"
+            write(od, n, f"stage15c_aged_phi0.9/d{d}/s{s}",
+                  {"base": {**b, "sample_every": SAMPLE_15C},
+                   "points": [{"t_sim": T_BRACKET, "Pe": sorted(long)},
+                              {"t_sim": T_STAGE2_SHORT, "Pe": sorted(short)}],
+                   "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                             "start_from": f"studies/yielding/runs/_kept/stage14c_{tag}_"
+                                           "aged.bin"}},
+                  f"stage 15c: d = {d}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2, the paper's "
+                  "named points and the control from stage 14c's aged state, d = 0.5's windows")
             names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
