@@ -67,6 +67,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   Pe d = 0.2, 0.8, 1.6, 3.2 beside its control (and, at d = 0.1, the paper's Pe = 9.44, 47.1);
 * stage14c_age_d0.1_phi0.9_s<seed>.toml, stage15c_aged_d0.1_phi0.9_s<seed>.toml: d = 0.1 aged on
   to 4.5e6 after placing in lattice time, and driven over d = 0.5's windows in lattice time;
+* stage16_aged_stokes10_phi0.9_s<seed>.toml: the three aged d = 0.5 states driven with eta =
+  6800 (stokes10) at stage 12's drives, beside its control;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -131,6 +133,8 @@ L_SUB_AGED = {0.1: 32, 2.0: 36}
 # 4.5e6 after placing (d = 0.5's age in lattice time) and stage 15c drives it over d = 0.5's
 # windows in lattice time (4e5, 2e5 at Pe d >= 3.2), sampled finely enough for both clocks
 T_AGE14C = 3600000
+# stage 16: the aged d = 0.5 states (at rest: the fluid is still, whatever eta) driven with a
+# fluid 10x more viscous (stokes10, eta = 6800: Ca = 1.0 Pe d); eta -> infinity is the dry model
 SAMPLE_15C = 100
 EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
@@ -621,6 +625,22 @@ def main() -> None:
                   f"stage 15c: d = {d}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2, the paper's "
                   "named points and the control from stage 14c's aged state, d = 0.5's windows")
             names.append(n)
+    # stage 16 (docs/yielding.md, section 8.9): stage 8-10's drives from the three aged d = 0.5
+    # states with eta = 6800 (stokes10), beside its own Pe = 0 control
+    for s in SEEDS:
+        b, start = aged(s)
+        b = {**b, **MODELS["stokes10"], "L_sub": 32}
+        n = f"stage16_aged_stokes10_phi0.9_s{s}"
+        write(od, n, f"stage16_aged_stokes10_phi0.9/s{s}",
+              {"base": b,
+               "points": [{"t_sim": T_BRACKET,
+                           "Pe": [0.0] + [pe_of(x, 0.5) for x in (0.2, 0.8, 1.6)]},
+                          {"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(3.2, 0.5)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 16: placement {s} aged at Pe = 0 to 4.5e6 after placing (eta = 680), driven "
+              "with eta = 6800 (stokes10) at Pe d = 0.2, 0.8, 1.6, 3.2 beside its control")
+        names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
         for L in (64, 96):

@@ -4,6 +4,8 @@
 # stage14.sh (whose lane b was stopped after d = 0.1's placement 0: that state was not at
 # rest): lane e waits for stage 15 at d = 0.1, placement 0, lane c for stage14.sh's lane a:
 #   RUSTDROPS=.venv/bin/rustdrops nohup nice -n 5 bash studies/yielding/stage14c.sh &
+# Run on 2026-12-21 until its stage 14c sweep had started; its two lanes were then stopped
+# (lane c before it started, lane e's stage 15c left to stage16.sh, on two workers).
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 . studies/yielding/lanes.sh
