@@ -1,0 +1,188 @@
+"""The aged packings under a fluid 10x more viscous (docs/yielding.md, section 8.9): the three
+aged d = 0.5 states at L = 128 (rough walls, Phi = 0.9; aged at eta = 680, at rest, so their
+fluid is still whatever eta) driven with eta = 6800 (stokes10, stage 16) at Pe d = 0.2, 0.8,
+1.6 (4e5) and 3.2 (2e5) beside their own Pe = 0 control, against the same drives at eta = 680
+(stages 8-10, fss.py's L = 128 blocks).
+
+At a given Pe the drive's speed is the same at both eta (the empty channel's centreline), the
+wall stress 10x larger (sigma_w R / sigma = 0.1 Pe d at eta = 680, 1.0 Pe d at 6800); as
+eta -> infinity the droplets' own flow (alpha / eta) vanishes and the model becomes the dry one,
+which cannot stop (docs/reproduction.md, section 1). Two clocks: the flow time (the same
+windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 680's first
+4e4, blocks of 2.5e3 there).
+
+* ``drives``: fss.py's analysis per (eta, placement, Pe d): mobility against the control,
+  alpha, displacement in sites, nonlinear;
+* ``thresholds``: Pe*d (alpha = 1; nonlinear = 1.1) per (eta, placement), and the wall stress
+  at it, sigma_y R / sigma = (eta / 6800) Pe*d;
+* ``lanes``: each run's own Psi' and Psi_L over its second half (its observables), per (eta,
+  Pe d), mean +- standard error over the placements.
+
+    python studies/yielding/eta.py > studies/yielding/results/fixed/eta.md
+        # + results/fixed/eta.parquet (the blocks), docs/figures/yielding_eta.png
+
+Reads finished runs and the parts/ of runs still going.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import fss
+import matplotlib.pyplot as plt
+import polars as pl
+from aging import finish
+from analyse import markdown
+from creep import BLOCK, blocks
+from fss import runs_of
+
+HERE = Path(__file__).parent
+DOCS = HERE.parent.parent / "docs" / "figures"
+PLACEMENTS = (0, 1, 2)
+ETAS = (680.0, 6800.0)
+CLOCKS = ("flow", "viscous")
+FAM = "stage16_aged_stokes10_phi0.9"
+
+
+def k_of(eta: float, clock: str) -> float:
+    return eta / 6800.0 if clock == "viscous" else 1.0
+
+
+def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
+    rows = []
+    for eta in ETAS:
+        k = k_of(eta, clock)
+        if eta == 680.0 and clock == "flow":
+            continue  # fss.py's L = 128 blocks (stage 8's 0.8 continued by stage 9), below
+        for s in PLACEMENTS:
+            # eta = 680 on the viscous clock: the first 4e4 of stage 8's and 10's runs (all
+            # from the aged state, each beside its own sweep's control)
+            fams = [FAM] if eta == 6800.0 else ["stage8_aged_phi0.9", "stage10_bracket_phi0.9"]
+            for fam in fams:
+                by_pe = runs_of(runs / fam / f"s{s}")
+                if 0.0 not in by_pe:
+                    continue
+                for pe, r in by_pe.items():
+                    if pe not in (0.4, 1.6, 3.2, 6.4):
+                        continue
+                    try:
+                        b = blocks(r, by_pe[0.0], 0.0, BLOCK * k)
+                    except (ValueError, FileNotFoundError):
+                        continue
+                    ped = round(pe * 0.5, 4)
+                    win = (fss.SHORT[3.2] if ped >= 3.2 else fss.WINDOW) * k
+                    rows += [dict(eta=eta, placement=s, Pe=pe, Pe_d=ped, block=BLOCK * k,
+                                  win=win, **x) for x in b]
+    cols = ["eta", "placement", "Pe", "Pe_d", "block", "win", "t_lo", "t_mid", "dV", "mob"]
+    parts = [pl.DataFrame(rows).select(cols)] if rows else []
+    if clock == "flow":
+        b05 = fss.drive_blocks(runs).filter(
+            (pl.col("L") == 128) & pl.col("placement").is_in(PLACEMENTS)
+            & (pl.col("Pe_d") >= 0.2))
+        parts.append(b05.with_columns(eta=pl.lit(680.0), win=pl.lit(0.0)).select(cols))
+    if not parts:
+        return pl.DataFrame()
+    b = pl.concat(parts)
+    # fss.py's blocks are already cut to its windows (win = 0 marks them)
+    return b.filter((pl.col("win") == 0.0)
+                    | (pl.col("t_lo") + pl.col("block") <= pl.col("win") + 1.0)).sort(
+        ["eta", "placement", "Pe_d", "t_lo"]).with_columns(clock=pl.lit(clock))
+
+
+def lanes(runs: Path) -> pl.DataFrame:
+    rows = []
+    for s in PLACEMENTS:
+        srcs = [(6800.0, runs_of(runs / FAM / f"s{s}"))]
+        srcs += [(680.0, runs_of(runs / f / f"s{s}")) for f in (
+            "stage8_aged_phi0.9", "stage10_bracket_phi0.9")]
+        for eta, by in srcs:
+            for pe, r in by.items():
+                f = r / "observables.parquet"
+                if pe == 0.0 or pe not in (0.4, 1.6, 3.2, 6.4) or not f.is_file():
+                    continue
+                o = pl.read_parquet(f).row(0, named=True)
+                rows.append(dict(eta=eta, placement=s, Pe_d=round(pe * 0.5, 4),
+                                 Psi_prime=o["Psi_prime"], Psi_L=o["Psi_L"], Q_rel=o["Q_rel"]))
+    if not rows:
+        return pl.DataFrame()
+    t = pl.DataFrame(rows)
+    n = pl.len().alias("n")
+    return t.group_by(["eta", "Pe_d"]).agg(
+        n, *[pl.col(c).mean().alias(c) for c in ("Psi_prime", "Psi_L", "Q_rel")],
+        *[(pl.col(c).std() / pl.len().sqrt()).alias(f"{c}_se") for c in ("Psi_prime", "Psi_L")]
+    ).sort(["eta", "Pe_d"])
+
+
+def plot(s: pl.DataFrame, path: Path) -> None:
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for i, clock in enumerate(CLOCKS):
+        for (eta, p), g in s.filter(pl.col("clock") == clock).group_by(
+                ["eta", "placement"], maintain_order=True):
+            g = g.sort("Pe_d")
+            ax[i].semilogx(g["Pe_d"], g["alpha"], marker="os^"[p], ls=["-", "--", ":"][p],
+                           color="C0" if eta == 680.0 else "C3",
+                           label=f"eta = {eta:g}" if p == 0 else None)
+        ax[i].axhline(1.0, color="k", lw=0.6)
+        ax[i].set(xlabel="Pe d (the same drive speed at both eta)",
+                  title=f"{clock} clock" + (": windows 4e5 eta/6800" if clock == "viscous"
+                                            else ": windows 4e5 (2e5 at 3.2)"))
+    ax[0].set_ylabel("alpha (mob ~ t^-alpha, second half); > 1: creeps to rest")
+    finish(fig, ax, "aged packings (d = 0.5, Phi = 0.9, L = 128) driven at eta = 680 and 6800",
+           path)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default=str(HERE / "runs"))
+    ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
+    a = ap.parse_args()
+    runs = Path(a.runs)
+    out = Path(a.out)
+    v_unit = {eta: fss.v_units(runs)[128] for eta in ETAS}
+    bs, ss, pers, aggs = [], [], [], []
+    for clock in CLOCKS:
+        b = drive_blocks(runs, clock)
+        if b.is_empty():
+            continue
+        s = fss.summary(b, v_unit, key="eta").with_columns(clock=pl.lit(clock))
+        per, agg = fss.thresholds(s, None, key="eta")
+        bs.append(b)
+        ss.append(s)
+        pers.append(per.with_columns(clock=pl.lit(clock), sigma_y_R_over_sigma=pl.col(
+            "Pe_star_d") * pl.col("eta") / 6800.0))
+        # sigma_w R / sigma = (eta / 6800) Pe d: fss.py's 0.1 Pe d holds at eta = 680 only
+        aggs.append(agg.with_columns(clock=pl.lit(clock),
+                                     sigma_y=pl.col("Pe_star_d") * pl.col("eta") / 6800.0))
+    if not ss:
+        print(f"no stage 16 runs under {runs}")
+        return
+    out.mkdir(parents=True, exist_ok=True)
+    b, s, per, agg = (pl.concat(x) for x in (bs, ss, pers, aggs))
+    b.write_parquet(out / "eta.parquet")
+    plot(s, DOCS / "yielding_eta.png")
+    ln = lanes(runs)
+    with markdown():
+        for clock in CLOCKS:
+            print(f"# on the {clock} clock: blocks of {BLOCK:.1e} k, windows 4e5 k (2e5 k at "
+                  "Pe d = 3.2), k = " + ("eta / 6800" if clock == "viscous" else "1"))
+            print("\n## driven from rest")
+            print(s.filter(pl.col("clock") == clock).drop("clock"))
+            print("\n## the threshold per placement (alpha = 1; nonlinear = 1.1), and the wall "
+                  "stress there, sigma_y R / sigma = (eta / 6800) Pe*d")
+            print(per.filter(pl.col("clock") == clock).drop("clock"))
+            print("\n## per eta: geometric mean of the crossings, +- one standard error (lo, hi), "
+                  "sigma_y = (eta / 6800) Pe*d sigma/R; median")
+            print(agg.filter(pl.col("clock") == clock).drop("clock"))
+            print()
+        if not ln.is_empty():
+            print("## lanes: each run's Psi', Psi_L and Q/Q0 over its second half, mean and "
+                  "standard error over the placements")
+            print(ln)
+
+
+if __name__ == "__main__":
+    main()
