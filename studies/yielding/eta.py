@@ -37,7 +37,7 @@ import matplotlib.pyplot as plt
 import polars as pl
 from aging import finish
 from analyse import markdown
-from creep import BLOCK, blocks
+from creep import BLOCK
 from fss import runs_of
 
 HERE = Path(__file__).parent
@@ -63,20 +63,10 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
             # from the aged state, each beside its own sweep's control)
             fams = [FAM] if eta == 6800.0 else ["stage8_aged_phi0.9", "stage10_bracket_phi0.9"]
             for fam in fams:
-                by_pe = runs_of(runs / fam / f"s{s}")
-                if 0.0 not in by_pe:
-                    continue
-                for pe, r in by_pe.items():
-                    if pe not in (0.4, 1.6, 3.2, 6.4):
-                        continue
-                    try:
-                        b = blocks(r, by_pe[0.0], 0.0, BLOCK * k)
-                    except (ValueError, FileNotFoundError):
-                        continue
-                    ped = round(pe * 0.5, 4)
-                    win = (fss.SHORT[3.2] if ped >= 3.2 else fss.WINDOW) * k
-                    rows += [dict(eta=eta, placement=s, Pe=pe, Pe_d=ped, block=BLOCK * k,
-                                  win=win, **x) for x in b]
+                rows += fss.point_blocks(runs_of(runs / fam / f"s{s}"), BLOCK * k, 0.5,
+                                         (0.4, 1.6, 3.2, 6.4), eta=eta, placement=s)
+    rows = [{**r, "win": (fss.SHORT[3.2] if r["Pe_d"] >= 3.2 else fss.WINDOW)
+             * r["block"] / BLOCK} for r in rows]
     cols = ["eta", "placement", "Pe", "Pe_d", "block", "win", "t_lo", "t_mid", "dV", "mob"]
     parts = [pl.DataFrame(rows).select(cols)] if rows else []
     if clock == "flow":

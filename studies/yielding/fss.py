@@ -118,23 +118,33 @@ def scale(L: int, clock: str) -> float:
     return 1.0 if clock == "flow" else (L / 128) ** 2
 
 
+def point_blocks(by_pe: dict[float, Path], block: float, deformability: float,
+                 pes: tuple[float, ...] | None = None, **label: object) -> list[dict]:
+    """creep.py's blocks of every driven point of one sweep (``pes``: these Pe only) against
+    that sweep's own Pe = 0 control, each row starting with ``label``, Pe, Pe d and the block;
+    none without a control, a point without samples yet left out."""
+    if 0.0 not in by_pe:
+        return []
+    rows = []
+    for pe, r in by_pe.items():
+        if pe == 0.0 or (pes is not None and pe not in pes):
+            continue
+        try:
+            b = blocks(r, by_pe[0.0], 0.0, block)
+        except (ValueError, FileNotFoundError):
+            continue  # no samples yet
+        rows += [dict(**label, Pe=pe, Pe_d=round(pe * deformability, 4), block=block, **x)
+                 for x in b]
+    return rows
+
+
 def drive_blocks(runs: Path, clock: str = "flow") -> pl.DataFrame:
     rows = []
     for L in LS:
         k = scale(L, clock)
         for s in PLACEMENTS:
-            by_pe = runs_of(runs / "stage12_aged_fss_phi0.9" / f"L{L}" / f"s{s}")
-            if 0.0 not in by_pe:
-                continue
-            for pe, d in by_pe.items():
-                if pe == 0.0:
-                    continue
-                try:
-                    b = blocks(d, by_pe[0.0], 0.0, BLOCK * k)
-                except (ValueError, FileNotFoundError):
-                    continue  # no samples yet
-                rows += [dict(L=L, placement=s, Pe=pe, Pe_d=round(pe * 0.5, 4), block=BLOCK * k,
-                              **r) for r in b]
+            rows += point_blocks(runs_of(runs / "stage12_aged_fss_phi0.9" / f"L{L}" / f"s{s}"),
+                                 BLOCK * k, 0.5, L=L, placement=s)
     b128 = series128(runs)
     if not b128.is_empty():
         rows += [dict(L=128, placement=r.pop("placement"), Pe=r.pop("Pe"), Pe_d=r.pop("Pe_d"),
