@@ -164,6 +164,17 @@ def points(ds: tuple[float, ...] = DS, peds: tuple[float, ...] = PED,
     return out
 
 
+def aged_drives(d: float, k: float) -> list[dict]:
+    """[[points]] of stages 15, 15c: the control and Pe d = 0.2, 0.8, 1.6 for T_BRACKET k, 3.2
+    for T_STAGE2_SHORT k, and the paper's named points at this d (with 3.2 above Pe d = 3.2)."""
+    long = [0.0] + [pe_of(x, d) for x in (0.2, 0.8, 1.6)]
+    short = [pe_of(3.2, d)]
+    for pe in NAMED.get(d, ()):
+        (short if pe * d > 3.2 else long).append(pe)
+    return [{"t_sim": round(T_BRACKET * k), "Pe": sorted(long)},
+            {"t_sim": round(T_STAGE2_SHORT * k), "Pe": sorted(short)}]
+
+
 def base(numerics: str, model: str, L: int = 128, **extra) -> dict:
     b = {"L": L, "dynamics": "cahn-hilliard", "numerics": numerics, "t_relax": T_RELAX,
          "sample_every": 200, "overlap_every": 10000, "snapshot_every": 50000,
@@ -580,15 +591,9 @@ def main() -> None:
                   f"stage 14: d = {d}, placement {s}, relaxed {T_RELAX2 * k:.1e} and aged "
                   f"{T_AGE11 * k:.1e} at Pe = 0 (d = 0.5's 5e5 and 4e6 x d / 0.5)")
             names.append(n)
-            long = [0.0] + [pe_of(x, d) for x in (0.2, 0.8, 1.6)]
-            short = [pe_of(3.2, d)]
-            for pe in NAMED.get(d, ()):
-                (short if pe * d > 3.2 else long).append(pe)
             n = f"stage15_aged_{tag}"
             write(od, n, f"stage15_aged_phi0.9/d{d}/s{s}",
-                  {"base": {**b, "t_relax": 0},
-                   "points": [{"t_sim": round(T_BRACKET * k), "Pe": sorted(long)},
-                              {"t_sim": round(T_STAGE2_SHORT * k), "Pe": sorted(short)}],
+                  {"base": {**b, "t_relax": 0}, "points": aged_drives(d, k),
                    "sweep": {"layout": LAYOUT, "keep_final_state": True,
                              "start_from": f"studies/yielding/runs/_kept/stage14_{tag}_"
                                            "aged.bin"}},
@@ -610,15 +615,9 @@ def main() -> None:
                   f"stage 14c: d = {d}, placement {s}: stage 14's aged state (9e5 after placing) "
                   f"aged {T_AGE14C:.1e} more at Pe = 0, to 4.5e6 in lattice time")
             names.append(n)
-            long = [0.0] + [pe_of(x, d) for x in (0.2, 0.8, 1.6)]
-            short = [pe_of(3.2, d)]
-            for pe in NAMED.get(d, ()):
-                (short if pe * d > 3.2 else long).append(pe)
             n = f"stage15c_aged_{tag}"
             write(od, n, f"stage15c_aged_phi0.9/d{d}/s{s}",
-                  {"base": {**b, "sample_every": SAMPLE_15C},
-                   "points": [{"t_sim": T_BRACKET, "Pe": sorted(long)},
-                              {"t_sim": T_STAGE2_SHORT, "Pe": sorted(short)}],
+                  {"base": {**b, "sample_every": SAMPLE_15C}, "points": aged_drives(d, 1.0),
                    "sweep": {"layout": LAYOUT, "keep_final_state": True,
                              "start_from": f"studies/yielding/runs/_kept/stage14c_{tag}_"
                                            "aged.bin"}},
