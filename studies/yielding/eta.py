@@ -1,8 +1,9 @@
 """The aged packings under a fluid 10x more viscous (docs/yielding.md, section 8.9): the three
 aged d = 0.5 states at L = 128 (rough walls, Phi = 0.9; aged at eta = 680, at rest, so their
 fluid is still whatever eta) driven with eta = 6800 (stokes10, stage 16) at Pe d = 0.2, 0.8,
-1.6 (4e5) and 3.2 (2e5) beside their own Pe = 0 control, against the same drives at eta = 680
-(stages 8-10, fss.py's L = 128 blocks).
+1.6 (4e5) and 3.2 (2e5), and (stage 16b) at Pe d = 0.02, 0.05, 0.1 (4e5), beside their own
+Pe = 0 control, against the drives at eta = 680 (stages 8-10, fss.py's L = 128 blocks: Pe d =
+0.05-3.2).
 
 At a given Pe the drive's speed is the same at both eta (the empty channel's centreline), the
 wall stress 10x larger (sigma_w R / sigma = 0.1 Pe d at eta = 680, 1.0 Pe d at 6800); as
@@ -46,6 +47,7 @@ PLACEMENTS = (0, 1, 2)
 ETAS = (680.0, 6800.0)
 CLOCKS = ("flow", "viscous")
 FAM = "stage16_aged_stokes10_phi0.9"
+PES = (0.04, 0.1, 0.2, 0.4, 1.6, 3.2, 6.4)  # Pe d = 0.02-3.2 (stage 8's 0.8 is stage 9's too)
 
 
 def k_of(eta: float, clock: str) -> float:
@@ -64,7 +66,7 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
             fams = [FAM] if eta == 6800.0 else ["stage8_aged_phi0.9", "stage10_bracket_phi0.9"]
             for fam in fams:
                 rows += fss.point_blocks(runs_of(runs / fam / f"s{s}"), BLOCK * k, 0.5,
-                                         (0.4, 1.6, 3.2, 6.4), eta=eta, placement=s)
+                                         PES, eta=eta, placement=s)
     rows = [{**r, "win": (fss.SHORT[3.2] if r["Pe_d"] >= 3.2 else fss.WINDOW)
              * r["block"] / BLOCK} for r in rows]
     cols = ["eta", "placement", "Pe", "Pe_d", "block", "win", "t_lo", "t_mid", "dV", "mob"]
@@ -72,7 +74,7 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
     if clock == "flow":
         b05 = fss.drive_blocks(runs).filter(
             (pl.col("L") == 128) & pl.col("placement").is_in(PLACEMENTS)
-            & (pl.col("Pe_d") >= 0.2))
+            & (pl.col("Pe_d") >= 0.05))
         parts.append(b05.with_columns(eta=pl.lit(680.0), win=pl.lit(0.0)).select(cols))
     if not parts:
         return pl.DataFrame()
@@ -92,7 +94,7 @@ def lanes(runs: Path) -> pl.DataFrame:
         for eta, by in srcs:
             for pe, r in by.items():
                 f = r / "observables.parquet"
-                if pe == 0.0 or pe not in (0.4, 1.6, 3.2, 6.4) or not f.is_file():
+                if pe == 0.0 or pe not in PES or not f.is_file():
                     continue
                 o = pl.read_parquet(f).row(0, named=True)
                 rows.append(dict(eta=eta, placement=s, Pe_d=round(pe * 0.5, 4),
@@ -113,11 +115,11 @@ def plot(s: pl.DataFrame, path: Path) -> None:
         for (eta, p), g in s.filter(pl.col("clock") == clock).group_by(
                 ["eta", "placement"], maintain_order=True):
             g = g.sort("Pe_d")
-            ax[i].semilogx(g["Pe_d"], g["alpha"], marker="os^"[p], ls=["-", "--", ":"][p],
+            ax[i].semilogx(g["sigma_w"], g["alpha"], marker="os^"[p], ls=["-", "--", ":"][p],
                            color="C0" if eta == 680.0 else "C3",
                            label=f"eta = {eta:g}" if p == 0 else None)
         ax[i].axhline(1.0, color="k", lw=0.6)
-        ax[i].set(xlabel="Pe d (the same drive speed at both eta)",
+        ax[i].set(xlabel="wall stress sigma_w R / sigma = (eta / 6800) Pe d",
                   title=f"{clock} clock" + (": windows 4e5 eta/6800" if clock == "viscous"
                                             else ": windows 4e5 (2e5 at 3.2)"))
     ax[0].set_ylabel("alpha (mob ~ t^-alpha, second half); > 1: creeps to rest")
@@ -138,7 +140,8 @@ def main() -> None:
         b = drive_blocks(runs, clock)
         if b.is_empty():
             continue
-        s = fss.summary(b, v_unit, key="eta").with_columns(clock=pl.lit(clock))
+        s = fss.summary(b, v_unit, key="eta").with_columns(
+            clock=pl.lit(clock), sigma_w=pl.col("Pe_d") * pl.col("eta") / 6800.0)
         per, agg = fss.thresholds(s, None, key="eta")
         bs.append(b)
         ss.append(s)
@@ -159,7 +162,7 @@ def main() -> None:
         for clock in CLOCKS:
             print(f"# on the {clock} clock: blocks of {BLOCK:.1e} k, windows 4e5 k (2e5 k at "
                   "Pe d = 3.2), k = " + ("eta / 6800" if clock == "viscous" else "1"))
-            print("\n## driven from rest")
+            print("\n## driven from rest (sigma_w: the wall stress in units of sigma / R)")
             print(s.filter(pl.col("clock") == clock).drop("clock"))
             print("\n## the threshold per placement (alpha = 1; nonlinear = 1.1), and the wall "
                   "stress there, sigma_y R / sigma = (eta / 6800) Pe*d")

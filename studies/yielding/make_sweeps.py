@@ -68,7 +68,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage14c_age_d0.1_phi0.9_s<seed>.toml, stage15c_aged_d0.1_phi0.9_s<seed>.toml: d = 0.1 aged on
   to 4.5e6 after placing in lattice time, and driven over d = 0.5's windows in lattice time;
 * stage16_aged_stokes10_phi0.9_s<seed>.toml: the three aged d = 0.5 states driven with eta =
-  6800 (stokes10) at stage 12's drives, beside its control;
+  6800 (stokes10) at stage 12's drives, beside its control; stage16b_*: the same at Pe d = 0.02,
+  0.05, 0.1 (eta = 680's yield stresses), into stage 16's --out;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -639,6 +640,19 @@ def main() -> None:
                          "start_from": f"studies/yielding/runs/_kept/{start}"}},
               f"stage 16: placement {s} aged at Pe = 0 to 4.5e6 after placing (eta = 680), driven "
               "with eta = 6800 (stokes10) at Pe d = 0.2, 0.8, 1.6, 3.2 beside its control")
+        names.append(n)
+        # stage 16b: at eta = 6800 the wall stress is 1.0 Pe d sigma/R, so the drives of stage
+        # 16 all lie above eta = 680's yield stress (0.04-0.19 sigma/R); the same stresses as
+        # there need Pe d = 0.02-0.1. Same --out: its Pe = 0 control is stage 16's (the same run)
+        n = f"stage16b_aged_stokes10_phi0.9_s{s}"
+        write(od, n, f"stage16_aged_stokes10_phi0.9/s{s}",
+              {"base": b,
+               "points": [{"t_sim": T_BRACKET,
+                           "Pe": [0.0] + [pe_of(x, 0.5) for x in (0.02, 0.05, 0.1)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 16b: placement {s} aged, driven with eta = 6800 at Pe d = 0.02, 0.05, 0.1 "
+              "(sigma_w R / sigma = the same numbers), into stage 16's --out (its control)")
         names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
