@@ -16,6 +16,10 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
   alpha, displacement in sites, nonlinear;
 * ``thresholds``: Pe*d (alpha = 1; nonlinear = 1.1) per (eta, placement), and the wall stress
   at it, sigma_y R / sigma = (eta / 6800) Pe*d;
+* ``same stress``: on the viscous clock, the two eta at the same wall stress (eta = 680 at
+  Pe d = 0.2, 0.8 against eta = 6800 at 0.02, 0.08 ... where both were run): at u = 0 the Stokes
+  equation holds no eta, so an arrested state at a given stress is the same at every eta; the
+  creep towards it is what eta sets;
 * ``lanes``: each run's own Psi' and Psi_L over its second half (its observables), per (eta,
   Pe d), mean +- standard error over the placements.
 
@@ -170,6 +174,16 @@ def main() -> None:
             print("\n## per eta: geometric mean of the crossings, +- one standard error (lo, hi), "
                   "sigma_y = (eta / 6800) Pe*d sigma/R; median")
             print(agg.filter(pl.col("clock") == clock).drop("clock"))
+            print()
+        v = s.filter(pl.col("clock") == "viscous")
+        cols = ["placement", "sigma_w", "t_end", "mob_first", "mob_last", "alpha", "dx_sites"]
+        same = v.filter(pl.col("eta") == 680.0).select(cols).join(
+            v.filter(pl.col("eta") == 6800.0).select(cols), on=["placement", "sigma_w"],
+            suffix="_6800")
+        if not same.is_empty():
+            print("## the same wall stress on the viscous clock: eta = 680 (left) against eta = "
+                  "6800 (_6800)")
+            print(same.sort(["sigma_w", "placement"]))
             print()
         if not ln.is_empty():
             print("## lanes: each run's Psi', Psi_L and Q/Q0 over its second half, mean and "
