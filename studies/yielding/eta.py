@@ -26,7 +26,7 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
     python studies/yielding/eta.py > studies/yielding/results/fixed/eta.md
         # + results/fixed/eta.parquet (the blocks), docs/figures/yielding_eta.png
 
-Reads finished runs and the parts/ of runs still going.
+Reads finished runs only (those with their observables.parquet).
 """
 
 from __future__ import annotations
@@ -69,8 +69,10 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
             # from the aged state, each beside its own sweep's control)
             fams = [FAM] if eta == 6800.0 else ["stage8_aged_phi0.9", "stage10_bracket_phi0.9"]
             for fam in fams:
-                rows += fss.point_blocks(runs_of(runs / fam / f"s{s}"), BLOCK * k, 0.5,
-                                         PES, eta=eta, placement=s)
+                # finished runs only: stage 16's placement 2 was stopped in its last two points
+                by_pe = {pe: r for pe, r in runs_of(runs / fam / f"s{s}").items()
+                         if (r / "observables.parquet").is_file()}
+                rows += fss.point_blocks(by_pe, BLOCK * k, 0.5, PES, eta=eta, placement=s)
     rows = [{**r, "win": (fss.SHORT[3.2] if r["Pe_d"] >= 3.2 else fss.WINDOW)
              * r["block"] / BLOCK} for r in rows]
     cols = ["eta", "placement", "Pe", "Pe_d", "block", "win", "t_lo", "t_mid", "dV", "mob"]
