@@ -203,7 +203,7 @@ def plot(s: pl.DataFrame, per: pl.DataFrame, path: Path) -> None:
     ax[0].axhline(1.0, color="k", lw=0.6)
     ax[0].set(xlabel="Pe d (sigma_w R / sigma = 0.1 Pe d)",
               ylabel="alpha (mob ~ t^-alpha, second half)",
-              title="lattice clock: windows 4e5 (2e5 at Pe d = 3.2); > 1: creeps to rest")
+              title="lattice clock, windows 4e5 (2e5 at 3.2); > 1: to rest")
     for (clock, d, p), g in per.group_by(["clock", "d", "placement"], maintain_order=True):
         fill = "full" if clock == "lattice" else "none"
         ax[1].loglog([d * (1 + 0.06 * (p - 1))], g["Pe_star_d"], marker="os^"[p],
@@ -212,7 +212,7 @@ def plot(s: pl.DataFrame, per: pl.DataFrame, path: Path) -> None:
     ax[1].axhline(0.39, color="gray", ls=":", label="paper's Pe*d = 0.39 (every d)")
     ax[1].set(xlabel="d", ylabel="Pe* d (alpha = 1)", xticks=list(DS),
               xticklabels=[f"{d:g}" for d in DS],
-              title="threshold per placement (open: interface clock); flat = Pe* ~ 1/d")
+              title="per placement (open: interface clock); flat: Pe* ~ 1/d")
     finish(fig, ax, "the aged protocol against d: rough walls, Phi = 0.9, stokes, L = 128", path)
 
 
