@@ -20,6 +20,9 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
   Pe d = 0.2, 0.8 against eta = 6800 at 0.02, 0.08 ... where both were run): at u = 0 the Stokes
   equation holds no eta, so an arrested state at a given stress is the same at every eta; the
   creep towards it is what eta sets;
+* ``long``: stage 16c, placement 0 at sigma_w = 0.02 sigma/R for 4e6 at eta = 6800 (blocks of
+  2.5e5) against eta = 680's Pe d = 0.2 over 4e5 (blocks of 2.5e4): the same stress over the
+  same t/eta (read while it runs, too);
 * ``lanes``: each run's own Psi' and Psi_L over its second half (its observables), per (eta,
   Pe d), mean +- standard error over the placements.
 
@@ -42,7 +45,7 @@ import matplotlib.pyplot as plt
 import polars as pl
 from aging import finish
 from analyse import markdown
-from creep import BLOCK
+from creep import BLOCK, local_exponent
 from fss import runs_of
 
 HERE = Path(__file__).parent
@@ -89,6 +92,31 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
     return b.filter((pl.col("win") == 0.0)
                     | (pl.col("t_lo") + pl.col("block") <= pl.col("win") + 1.0)).sort(
         ["eta", "placement", "Pe_d", "t_lo"]).with_columns(clock=pl.lit(clock))
+
+
+def long(runs: Path, v_unit: dict) -> pl.DataFrame:
+    rows = fss.point_blocks(runs_of(runs / "stage16c_aged_stokes10_phi0.9" / "s0"), BLOCK * 10,
+                            0.5, eta=6800.0, placement=0)
+    if not rows:
+        return pl.DataFrame()
+    b68 = pl.DataFrame(rows).with_columns(sigma=pl.col("Pe_d"))
+    b680 = fss.drive_blocks(runs).filter((pl.col("L") == 128) & (pl.col("placement") == 0)
+                                         & (pl.col("Pe_d") == 0.2)).with_columns(
+        eta=pl.lit(680.0), sigma=pl.col("Pe_d") / 10)
+    cols = ["eta", "placement", "sigma", "Pe", "Pe_d", "block", "t_lo", "t_mid", "dV", "mob"]
+    b = pl.concat([b68.select(cols), b680.select(cols)]).with_columns(
+        t_visc=pl.col("t_mid") * 680.0 / pl.col("eta"))
+    rows = []
+    for (eta,), g in b.group_by(["eta"], maintain_order=True):
+        mob, t = g["mob"].to_numpy(), g["t_mid"].to_numpy()
+        blk = float(g["block"][0])
+        rows.append(dict(eta=eta, sigma_w=float(g["sigma"][0]), Pe_d=float(g["Pe_d"][0]),
+                         t_end=float(g["t_lo"][-1] + blk), t_end_visc=float(
+                             (g["t_lo"][-1] + blk) * 680.0 / eta),
+                         mob_first=float(mob[0]), mob_last=float(mob[-1]),
+                         alpha=local_exponent(t, mob, 0.5),
+                         dx_sites=float(g["dV"].sum() * blk * v_unit[eta])))
+    return pl.DataFrame(rows).sort("eta")
 
 
 def lanes(runs: Path) -> pl.DataFrame:
@@ -186,6 +214,13 @@ def main() -> None:
             print("## the same wall stress on the viscous clock: eta = 680 (left) against eta = "
                   "6800 (_6800)")
             print(same.sort(["sigma_w", "placement"]))
+            print()
+        lg = long(runs, v_unit)
+        if not lg.is_empty():
+            print("## the same stress over the same t/eta, eta = 680's whole window: placement 0, "
+                  "eta = 6800 over 4e6 (stage 16c, blocks of 2.5e5) against eta = 680 over 4e5 "
+                  "(blocks of 2.5e4); t_end_visc = t_end x 680 / eta")
+            print(lg)
             print()
         if not ln.is_empty():
             print("## lanes: each run's Psi', Psi_L and Q/Q0 over its second half, mean and "

@@ -69,7 +69,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   to 4.5e6 after placing in lattice time, and driven over d = 0.5's windows in lattice time;
 * stage16_aged_stokes10_phi0.9_s<seed>.toml: the three aged d = 0.5 states driven with eta =
   6800 (stokes10) at stage 12's drives, beside its control; stage16b_*: the same at Pe d = 0.02,
-  0.05, 0.1 (eta = 680's yield stresses), into stage 16's --out;
+  0.05, 0.1 (eta = 680's yield stresses), into stage 16's --out; stage16c_*: placement 0 at
+  Pe d = 0.02 and its control for 4e6 (eta = 680's 4e5 on the t/eta clock);
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -136,6 +137,7 @@ L_SUB_AGED = {0.1: 32, 2.0: 36}
 T_AGE14C = 3600000
 # stage 16: the aged d = 0.5 states (at rest: the fluid is still, whatever eta) driven with a
 # fluid 10x more viscous (stokes10, eta = 6800: Ca = 1.0 Pe d); eta -> infinity is the dry model
+T_STAGE16C = 4000000
 SAMPLE_15C = 100
 EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
@@ -654,6 +656,20 @@ def main() -> None:
               f"stage 16b: placement {s} aged, driven with eta = 6800 at Pe d = 0.02, 0.05, 0.1 "
               "(sigma_w R / sigma = the same numbers), into stage 16's --out (its control)")
         names.append(n)
+    # stage 16c: on the viscous clock stage 16b's 4e5 is eta = 680's 4e4; eta = 680's whole
+    # window (4e5, over which Pe d = 0.2 creeps to rest) is 4e6 at eta = 6800: placement 0 at
+    # sigma_w = 0.02 sigma/R (Pe d = 0.02) and its control for T_STAGE16C
+    b, start = aged(0)
+    b = {**b, **MODELS["stokes10"], "L_sub": 32, "sample_every": 1000,
+         "overlap_every": 100000, "snapshot_every": 500000}
+    n = "stage16c_aged_stokes10_phi0.9_s0"
+    write(od, n, "stage16c_aged_stokes10_phi0.9/s0",
+          {"base": b, "points": [{"t_sim": T_STAGE16C, "Pe": [0.0, pe_of(0.02, 0.5)]}],
+           "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                     "start_from": f"studies/yielding/runs/_kept/{start}"}},
+          f"stage 16c: placement 0 aged, driven with eta = 6800 at Pe d = 0.02 (sigma_w = 0.02 "
+          f"sigma/R) beside its control for {T_STAGE16C:.0e}: eta = 680's 4e5 on the t/eta clock")
+    names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
         for L in (64, 96):
