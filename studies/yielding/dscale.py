@@ -224,7 +224,8 @@ def main() -> None:
     runs = Path(a.runs)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    v_unit = {d: fss.v_units(runs)[128] for d in DS}
+    v = fss.v_units(runs)[128]
+    v_unit = {d: v for d in DS}
     bs, ss, pers, aggs, rss = [], [], [], [], []
     for clock in CLOCKS:
         b = drive_blocks(runs, clock)

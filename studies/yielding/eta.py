@@ -45,7 +45,7 @@ import matplotlib.pyplot as plt
 import polars as pl
 from aging import finish
 from analyse import markdown
-from creep import BLOCK, local_exponent
+from creep import BLOCK
 from fss import runs_of
 
 HERE = Path(__file__).parent
@@ -99,24 +99,16 @@ def long(runs: Path, v_unit: dict) -> pl.DataFrame:
                             0.5, eta=6800.0, placement=0)
     if not rows:
         return pl.DataFrame()
-    b68 = pl.DataFrame(rows).with_columns(sigma=pl.col("Pe_d"))
     b680 = fss.drive_blocks(runs).filter((pl.col("L") == 128) & (pl.col("placement") == 0)
                                          & (pl.col("Pe_d") == 0.2)).with_columns(
-        eta=pl.lit(680.0), sigma=pl.col("Pe_d") / 10)
-    cols = ["eta", "placement", "sigma", "Pe", "Pe_d", "block", "t_lo", "t_mid", "dV", "mob"]
-    b = pl.concat([b68.select(cols), b680.select(cols)]).with_columns(
-        t_visc=pl.col("t_mid") * 680.0 / pl.col("eta"))
-    rows = []
-    for (eta,), g in b.group_by(["eta"], maintain_order=True):
-        mob, t = g["mob"].to_numpy(), g["t_mid"].to_numpy()
-        blk = float(g["block"][0])
-        rows.append(dict(eta=eta, sigma_w=float(g["sigma"][0]), Pe_d=float(g["Pe_d"][0]),
-                         t_end=float(g["t_lo"][-1] + blk), t_end_visc=float(
-                             (g["t_lo"][-1] + blk) * 680.0 / eta),
-                         mob_first=float(mob[0]), mob_last=float(mob[-1]),
-                         alpha=local_exponent(t, mob, 0.5),
-                         dx_sites=float(g["dV"].sum() * blk * v_unit[eta])))
-    return pl.DataFrame(rows).sort("eta")
+        eta=pl.lit(680.0))
+    cols = ["eta", "placement", "Pe", "Pe_d", "block", "t_lo", "t_mid", "dV", "mob"]
+    b = pl.concat([pl.DataFrame(rows).select(cols), b680.select(cols)])
+    # fss.summary's nonlinear needs Pe d = 0.2 on both sides: not run here
+    return fss.summary(b, v_unit, key="eta").drop("placement", "alpha_last_quarter",
+                                                  "nonlinear").with_columns(
+        sigma_w=pl.col("Pe_d") * pl.col("eta") / 6800.0,
+        t_end_visc=pl.col("t_end") * 680.0 / pl.col("eta")).sort("eta")
 
 
 def lanes(runs: Path) -> pl.DataFrame:
@@ -168,7 +160,8 @@ def main() -> None:
     a = ap.parse_args()
     runs = Path(a.runs)
     out = Path(a.out)
-    v_unit = {eta: fss.v_units(runs)[128] for eta in ETAS}
+    v = fss.v_units(runs)[128]
+    v_unit = {eta: v for eta in ETAS}
     bs, ss, pers, aggs = [], [], [], []
     for clock in CLOCKS:
         b = drive_blocks(runs, clock)

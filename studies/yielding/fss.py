@@ -41,6 +41,7 @@ Reads finished runs and the parts/ of runs still going.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 from pathlib import Path
 
@@ -84,6 +85,7 @@ def v_units(runs: Path) -> dict[int, float]:
     return {L: cfg.M * cfg.eps / L for L in LS}
 
 
+@functools.cache  # dscale.py and eta.py read it once per clock
 def rest(runs: Path) -> pl.DataFrame:
     rows = []
     for L in LS:
@@ -138,6 +140,7 @@ def point_blocks(by_pe: dict[float, Path], block: float, deformability: float,
     return rows
 
 
+@functools.cache  # dscale.py and eta.py read it once per clock
 def drive_blocks(runs: Path, clock: str = "flow") -> pl.DataFrame:
     rows = []
     for L in LS:
