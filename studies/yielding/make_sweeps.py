@@ -70,7 +70,11 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
 * stage16_aged_stokes10_phi0.9_s<seed>.toml: the three aged d = 0.5 states driven with eta =
   6800 (stokes10) at stage 12's drives, beside its control; stage16b_*: the same at Pe d = 0.02,
   0.05, 0.1 (eta = 680's yield stresses), into stage 16's --out; stage16c_*: placement 0 at
-  Pe d = 0.02 and its control for 4e6 (eta = 680's 4e5 on the t/eta clock);
+  Pe d = 0.02 and its control for 4e6 (eta = 680's 4e5 on the t/eta clock); stage16d_*: the
+  same at Pe d = 0.05, 0.1, into stage 16c's --out;
+* stage17_age_phi0.8_s<seed>.toml, stage18_aged_phi0.8_s<seed>.toml: the aged protocol at Phi =
+  0.8 (stages 11, 12 at L = 128): relaxed 5e5, aged at Pe = 0 to 4.5e6 after placing, then Pe d
+  = 0.2, 0.8, 1.6, 3.2 (and d = 0.5's named points) beside the control;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -670,6 +674,40 @@ def main() -> None:
           f"stage 16c: placement 0 aged, driven with eta = 6800 at Pe d = 0.02 (sigma_w = 0.02 "
           f"sigma/R) beside its control for {T_STAGE16C:.0e}: eta = 680's 4e5 on the t/eta clock")
     names.append(n)
+    # stage 16d: the same at sigma_w = 0.05, 0.1 sigma/R (eta = 680's yield stresses on the
+    # three placements lie at 0.04-0.11): does eta = 6800 come to rest there too? Into stage 16c's
+    # --out, whose Pe = 0 run is the control over the same window
+    n = "stage16d_aged_stokes10_phi0.9_s0"
+    write(od, n, "stage16c_aged_stokes10_phi0.9/s0",
+          {"base": b, "points": [{"t_sim": T_STAGE16C,
+                                  "Pe": [pe_of(x, 0.5) for x in (0.05, 0.1)]}],
+           "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                     "start_from": f"studies/yielding/runs/_kept/{start}"}},
+          f"stage 16d: placement 0 aged, driven with eta = 6800 at Pe d = 0.05, 0.1 for "
+          f"{T_STAGE16C:.0e}, into stage 16c's --out (its control)")
+    names.append(n)
+    # stages 17 and 18: the aged protocol at Phi = 0.8 (L = 128, d = 0.5, placements 0-2), as
+    # stages 11 and 12: relaxed T_RELAX2 and aged at Pe = 0 to 4.5e6 after placing, then Pe d =
+    # 0.2, 0.8, 1.6 and the control for T_BRACKET and 3.2 for T_STAGE2_SHORT from the aged state
+    for s in SEEDS:
+        b = base(num, "stokes", d=0.5, seed=s, packing_fraction=0.8,
+                 **scenes.rough_scene(0.8, s))
+        tag = f"phi0.8_s{s}"
+        n = f"stage17_age_{tag}"
+        write(od, n, f"stage17_age_phi0.8/s{s}",
+              {"base": {**b, "t_relax": T_RELAX2, "t_sim": T_AGE11, "Pe": 0.0},
+               "sweep": {"layout": LAYOUT, "keep_final_state": True}},
+              f"stage 17: Phi = 0.8, placement {s}, relaxed {T_RELAX2:.0e} and aged "
+              f"{T_AGE11:.0e} at Pe = 0 (4.5e6 after placing)")
+        names.append(n)
+        n = f"stage18_aged_{tag}"
+        write(od, n, f"stage18_aged_phi0.8/s{s}",
+              {"base": {**b, "t_relax": 0}, "points": aged_drives(0.5, 1.0),
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/stage17_{tag}_aged.bin"}},
+              f"stage 18: Phi = 0.8, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 and the control "
+              "from stage 17's aged state")
+        names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
         for L in (64, 96):
