@@ -99,7 +99,7 @@ def test_a_state_that_does_not_fit_is_refused_by_name(tmp_path: Path) -> None:
     (tmp_path / "not_a_state.toml").write_text("L = 48\n")
     cases = [
         (scene(packing_fraction=0.45), st, "droplet count or subdomain size differs"),
-        (scene(centers=at, L_sub=36), st, "droplet count or subdomain size differs"),
+        (scene(centers=at, L_sub=28), st, "the state's boxes are 32 x 32, larger than these"),
         (scene(centers=at, Lx=64), st, "channel differs: L = 48, Lx = 48 in the state"),
         (scene(centers=at, frozen=[0]), st, "droplet 0 is mobile in the state and frozen"),
         (cfg, tmp_path / "missing.bin", "cannot read"),
@@ -114,6 +114,24 @@ def test_a_state_that_does_not_fit_is_refused_by_name(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="holds no rustdrops state"):
         read_state(tmp_path / "not_a_state.toml")
     assert rustdrops.read_state is read_state
+
+
+def test_a_state_goes_on_in_larger_boxes(tmp_path: Path) -> None:
+    """Room for a stronger drive: a state made in 32-site boxes starts a run in 44-site boxes
+    (each field re-embedded where it was, the added sites holding its edge's vapour), and the
+    droplets go on as they would in their own boxes."""
+    at = [[10.0, 10.0], [30.0, 30.0], [20.0, 40.0]]
+    cfg = scene(centers=at, t_relax=0, t_sim=1600, Pe=20.0)
+    st = relaxed_state(scene(centers=at))
+    own = cols(run(cfg, tmp_path / "own", start=st), "t", "x", "y")
+    big = cols(run(cfg.replace(L_sub=44), tmp_path / "big", start=st), "t", "x", "y")
+    assert np.array_equal(own["t"], big["t"])
+    # the same positions at the start; then the droplets move by sites and the two box sizes
+    # agree to 0.006 of one (measured; the tails the larger boxes keep are what differs)
+    gap = np.hypot(own["x"] - big["x"], own["y"] - big["y"])
+    assert gap[:3].max() < 1e-12
+    assert abs(own["x"][-3:] - own["x"][:3]).max() > 2.0
+    assert gap.max() < 0.01, gap.max()
 
 
 def test_cli_start_from_and_keep_state(tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -179,7 +179,9 @@ def run(
     ``final_state.bin`` (``keep_state=True``), a ``checkpoint.bin`` or a sweep's
     ``_relaxed/<hash>.bin`` (a path, or its bytes: :func:`read_state`). Its fields and box
     positions are loaded under this config's numerics, dt and drive (the same droplets and
-    box side; anything else raises ``ConfigError``), the clocks start at zero, and the run then
+    channel; ``L_sub`` the state's or larger, each field then re-embedded where it was with its
+    box edge's vapour around it; anything else raises ``ConfigError``), the clocks start at
+    zero, and the run then
     relaxes ``t_relax`` (0: none) and samples ``t_sim``: continue a finished run, change the
     numerics or the drive of a state. ``keep_state`` writes ``out/final_state.bin``.
     """

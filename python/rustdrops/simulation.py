@@ -228,7 +228,9 @@ class Simulation:
 
     def load_fields(self, data: bytes) -> None:
         """Load the fields and box positions of a state saved by :meth:`state_bytes` under other
-        numerics (dt, laplacian, advection, ...; same droplets and box size) and reset the
-        clocks to zero: restart one relaxed state with several integrators."""
+        numerics (dt, laplacian, advection, ...; same droplets, boxes of the state's size or
+        larger: each field is then re-embedded where it was) and reset the clocks to zero:
+        restart one relaxed state with several integrators, or give it room for a stronger
+        drive."""
         self._own_placement = False  # a relaxation that runs away is not retried
         self._e.load_fields(data)

@@ -1157,8 +1157,10 @@ impl Simulation {
     }
 
     /// Load the fields and box positions of a state written by `to_bytes` under other numerics
-    /// (dt, stencil, advection, ...; droplet count and box size must match) and reset both
-    /// clocks to zero: for studies that restart one relaxed state with several integrators.
+    /// (dt, stencil, advection, ...; the droplet count must match, the boxes may be larger
+    /// than the state's: each field is re-embedded, see `embed`) and reset both clocks to
+    /// zero: for studies that restart one relaxed state with several integrators, or go on
+    /// from a state with room for a stronger drive.
     pub fn load_fields(&mut self, data: &[u8]) -> Result<()> {
         self.load_fields_relaxed(data, 0)
     }
@@ -1210,8 +1212,15 @@ impl Simulation {
         let w = hdr.run_field("box_w")? as usize;
         let h = hdr.run_field("box_h")? as usize;
         let geo = self.geom;
-        if n != self.n() || w != geo.w || h != geo.h {
+        if n != self.n() || (check && (w != geo.w || h != geo.h)) {
             return Err(bad("droplet count or subdomain size differs"));
+        }
+        if w > geo.w || h > geo.h {
+            return Err(bad(&format!(
+                "subdomain size differs: the state's boxes are {w} x {h}, larger than these \
+                 ({} x {}); a state loads into boxes of its own size or larger",
+                geo.w, geo.h
+            )));
         }
         if !check {
             // other numerics are welcome, another channel is not: the boxes' origins and the
@@ -1247,7 +1256,11 @@ impl Simulation {
                 .chunks_exact(8)
                 .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
                 .collect();
-            b.set_interior(&geo, &vals);
+            if (w, h) == (geo.w, geo.h) {
+                b.set_interior(&geo, &vals);
+            } else {
+                embed(b, &geo, &vals, (w, h));
+            }
         }
         let flow_len = hdr.run_field("flow_state").unwrap_or(0) as usize;
         let flow_state = take(flow_len)?;
@@ -1259,6 +1272,44 @@ impl Simulation {
         self.relax_steps = relax;
         Ok(())
     }
+}
+
+/// Put a state's w x h box field (origin `b.ox`, `b.oy`, as read) into `b`'s larger box, each
+/// site at its own global position: the new box is centred on the old one (in y kept inside
+/// the channel), and the sites it adds hold the mean of the old box's open edges (not those on
+/// a wall, where a droplet may touch them, nor the periodic seam of a box as wide as the
+/// channel), the vapour there: the field is continuous and each droplet's mass changes only by
+/// that vapour.
+fn embed(b: &mut Subdomain, geo: &Geom, vals: &[f64], (w, h): (usize, usize)) {
+    let (bottom, top) = (b.oy > 0, (b.oy as usize) + h < geo.l);
+    let sides = w < geo.lx;
+    let ring: Vec<f64> = (0..h)
+        .flat_map(|r| (0..w).map(move |c| (r, c)))
+        .filter(|&(r, c)| {
+            (r == 0 && bottom) || (r + 1 == h && top) || (sides && (c == 0 || c + 1 == w))
+        })
+        .map(|(r, c)| vals[r * w + c])
+        .collect();
+    let vapour = if ring.is_empty() {
+        0.0
+    } else {
+        ring.iter().sum::<f64>() / ring.len() as f64
+    };
+    let ox = b.ox - ((geo.w - w) / 2) as i64;
+    let oy = (b.oy - ((geo.h - h) / 2) as i64).clamp(0, (geo.l - geo.h) as i64);
+    let (dc, dr) = (b.ox - ox, b.oy - oy);
+    let mut out = vec![vapour; geo.w * geo.h];
+    for r in 0..h {
+        let rr = (r as i64 + dr) as usize;
+        for c in 0..w {
+            // a box as wide as the channel wraps (its x edges are the periodic seam)
+            let cc = (c as i64 + dc).rem_euclid(geo.w as i64) as usize;
+            out[rr * geo.w + cc] = vals[r * w + c];
+        }
+    }
+    b.ox = ox;
+    b.oy = oy;
+    b.set_interior(geo, &out);
 }
 
 #[cfg(test)]

@@ -155,6 +155,78 @@ fn load_fields_refuses_another_channel_or_frozen_set() {
     }
 }
 
+/// `load_fields` re-embeds a state into larger boxes (room for a stronger drive): every site
+/// keeps its value at its own global position, the sites added hold the vapour of the old box's
+/// edge, so a droplet's mass changes by that vapour only and its centre not at all; the state's
+/// dynamics go on as in its own boxes (the box edges sit in the vapour). Smaller boxes are
+/// refused by name.
+#[test]
+fn load_fields_re_embeds_a_state_into_larger_boxes() {
+    let init = InitSpec {
+        // one droplet at the wall (its box clamped there) and one frozen, in a 48 x 48 channel
+        centers: vec![(16.0, 9.0), (40.0, 30.0), (20.0, 36.0)],
+        packing_fraction: 0.0,
+        seed: 0,
+        frozen: vec![1],
+    };
+    let mut p = Params::table_s1(48);
+    p.pe = 5.0;
+    let mut a = Simulation::new(p.clone(), &init, 1).unwrap();
+    a.relax(200.0).unwrap();
+    let state = a.to_bytes();
+    let mut q = p.clone();
+    q.l_sub = p.l_sub + 9; // an odd difference: the new box cannot be centred exactly
+    let mut b = Simulation::new(q.clone(), &init, 1).unwrap();
+    b.load_fields(&state).unwrap();
+    let (oa, ob) = (a.observe(), b.observe());
+    let cells = (q.l_sub * q.l_sub - p.l_sub * p.l_sub) as f64;
+    for i in 0..3 {
+        let (fa, fb) = (a.global_field(i), b.global_field(i));
+        let mut added = Vec::new();
+        for (x, y) in fa.iter().zip(&fb) {
+            if *x != 0.0 {
+                assert_eq!(x, y, "droplet {i}: a site of the old box moved or changed");
+            } else if y != x {
+                added.push(*y);
+            }
+        }
+        let vapour = added.first().copied().unwrap_or(0.0);
+        assert!(
+            added.iter().all(|v| *v == vapour),
+            "droplet {i}: the added sites differ"
+        );
+        // the relaxed vapour is not zero (-0.005: every added site differs from the state's
+        // zero outside its box); the frozen droplet's initial profile is exactly zero at its
+        // box edge, so nothing is added to it
+        assert!(vapour.abs() < 0.01, "droplet {i}: vapour {vapour}");
+        let expect = if i == 1 { 0.0 } else { cells };
+        assert_eq!(added.len() as f64, expect, "droplet {i}");
+        let dm = (ob[i].mass - oa[i].mass) * 2.0; // mass is in units of phi0 = 2
+        assert!((dm - vapour * cells).abs() < 1e-9, "droplet {i}: {dm}");
+        assert!((ob[i].x - oa[i].x).abs() < 1e-9 && (ob[i].y - oa[i].y).abs() < 1e-9);
+    }
+    // driven on, the larger boxes follow the same droplets: 200 time units at Pe = 5 move the
+    // centres by 5e-5 or less against the old boxes (what differs is the box edge, in vapour)
+    let mut a2 = Simulation::new(p.clone(), &init, 1).unwrap();
+    a2.load_fields(&state).unwrap();
+    a2.advance(200.0).unwrap();
+    b.advance(200.0).unwrap();
+    for (x, y) in a2.observe().iter().zip(b.observe()) {
+        let d = ((x.x - y.x).powi(2) + (x.y - y.y).powi(2)).sqrt();
+        assert!(d < 2e-4, "centres {d} apart");
+    }
+    let mut small = p.clone();
+    small.l_sub = p.l_sub - 4;
+    let mut c = Simulation::new(small, &init, 1).unwrap();
+    match c.load_fields(&state) {
+        Err(Error::Checkpoint(m)) => assert!(m.contains("larger than these"), "{m}"),
+        other => panic!("a state loaded into smaller boxes: {other:?}"),
+    }
+    // a checkpoint (load_bytes: the same run, resumed) still wants its own boxes
+    let mut d = Simulation::new(q, &init, 1).unwrap();
+    assert!(d.load_bytes(&state).is_err());
+}
+
 /// The multi-threaded step (worker team, `team.rs`) stops at the same step with the same error
 /// as one thread, and gives the same bytes with more threads than droplets.
 #[test]
