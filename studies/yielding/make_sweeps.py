@@ -74,7 +74,10 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   same at Pe d = 0.05, 0.1, into stage 16c's --out;
 * stage17_age_phi0.8_s<seed>.toml, stage18_aged_phi0.8_s<seed>.toml: the aged protocol at Phi =
   0.8 (stages 11, 12 at L = 128): relaxed 5e5, aged at Pe = 0 to 4.5e6 after placing, then Pe d
-  = 0.2, 0.8, 1.6, 3.2 (and d = 0.5's named points) beside the control;
+  = 0.2, 0.8, 1.6, 3.2 (and d = 0.5's named points) beside the control; stage18b_*: Pe d =
+  6.4, 12.8 from the same states in 48-site boxes;
+* stage19_aged_high_phi0.9_s<seed>.toml: Pe d = 6.4, 12.8 from the five aged d = 0.5, Phi = 0.9
+  states at L = 128, in 48-site boxes;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -142,6 +145,9 @@ T_AGE14C = 3600000
 # stage 16: the aged d = 0.5 states (at rest: the fluid is still, whatever eta) driven with a
 # fluid 10x more viscous (stokes10, eta = 6800: Ca = 1.0 Pe d); eta -> infinity is the dry model
 T_STAGE16C = 4000000
+# stages 18b, 19: the box side for the strong drives (a droplet stretched along the shear
+# reached a 32-site box's edge at Pe d = 7.85, Phi = 0.9, section 8.7); start_from re-embeds
+L_SUB_HIGH = 48
 SAMPLE_15C = 100
 EXTRA_128 = (3, 4)  # stages 11, 12 at L = 128: two more placements (0-2: stages 4-10)
 
@@ -707,6 +713,36 @@ def main() -> None:
                          "start_from": f"studies/yielding/runs/_kept/stage17_{tag}_aged.bin"}},
               f"stage 18: Phi = 0.8, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2 and the control "
               "from stage 17's aged state")
+        names.append(n)
+        n = f"stage18b_aged_high_{tag}"
+        write(od, n, f"stage18b_aged_high_phi0.8/s{s}",
+              {"base": {**b, "t_relax": 0, "L_sub": L_SUB_HIGH},
+               "points": [{"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(x, 0.5) for x in (6.4, 12.8)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/stage17_{tag}_aged.bin"}},
+              f"stage 18b: Phi = 0.8, placement {s}: Pe d = 6.4 and 12.8 from stage 17's aged "
+              f"state in {L_SUB_HIGH}-site boxes (control: stage 18's)")
+        names.append(n)
+    # stage 19: the strong drives of the issue's range (Pe d = 6.4, 12.8) from the five aged d =
+    # 0.5, Phi = 0.9 states at L = 128 (placements 0-2: stage 8's starts; 3, 4: stage 11's) in
+    # larger boxes (start_from re-embeds the fields; at Pe d = 7.85 a 32-site box let a droplet
+    # escape, section 8.7); their control is stage 10's (placements 0-2) and stage 12's (3, 4)
+    for s in SEEDS + EXTRA_128:
+        if s in SEEDS:
+            b, start = aged(s)
+        else:
+            b = base(num, "stokes", L=128, Lx=128, d=0.5, seed=s, packing_fraction=0.9,
+                     **scenes.rough_scene(0.9, s, L=128, lx=128))
+            b["t_relax"] = 0
+            start = f"stage11_fss_phi0.9_L128_s{s}_aged.bin"
+        n = f"stage19_aged_high_phi0.9_s{s}"
+        write(od, n, f"stage19_aged_high_phi0.9/s{s}",
+              {"base": {**b, "L_sub": L_SUB_HIGH},
+               "points": [{"t_sim": T_STAGE2_SHORT, "Pe": [pe_of(x, 0.5) for x in (6.4, 12.8)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 19: placement {s} aged at Pe = 0 to 4.5e6 after placing, driven at Pe d = "
+              "6.4 and 12.8 in larger boxes (control: stage 10's or 12's)")
         names.append(n)
     # finite size: L = 64, 96 at d = 0.5, Lx = 128
     for phi in (0.8, 0.9):
