@@ -20,9 +20,10 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
   Pe d = 0.2, 0.8 against eta = 6800 at 0.02, 0.08 ... where both were run): at u = 0 the Stokes
   equation holds no eta, so an arrested state at a given stress is the same at every eta; the
   creep towards it is what eta sets;
-* ``long``: stage 16c, placement 0 at sigma_w = 0.02 sigma/R for 4e6 at eta = 6800 (blocks of
-  2.5e5) against eta = 680's Pe d = 0.2 over 4e5 (blocks of 2.5e4): the same stress over the
-  same t/eta (read while it runs, too);
+* ``long``: stages 16c and 16d, placement 0 at sigma_w = 0.02, 0.05, 0.1 sigma/R for 4e6 at eta
+  = 6800 (blocks of 2.5e5) against eta = 680's Pe d = 0.2, 0.8, 1.6 (sigma_w = 0.02, 0.08,
+  0.16) over 4e5 (blocks of 2.5e4): the same t/eta, and the stresses that bracket eta = 680's
+  threshold on this placement (alpha = 1 between 0.031 and 0.08); finished points only;
 * ``lanes``: each run's own Psi' and Psi_L over its second half (its observables), per (eta,
   Pe d), mean +- standard error over the placements.
 
@@ -95,12 +96,13 @@ def drive_blocks(runs: Path, clock: str) -> pl.DataFrame:
 
 
 def long(runs: Path, v_unit: dict) -> pl.DataFrame:
-    rows = fss.point_blocks(runs_of(runs / "stage16c_aged_stokes10_phi0.9" / "s0"), BLOCK * 10,
-                            0.5, eta=6800.0, placement=0)
+    done = {pe: r for pe, r in runs_of(runs / "stage16c_aged_stokes10_phi0.9" / "s0").items()
+            if (r / "final_state.bin").is_file()}
+    rows = fss.point_blocks(done, BLOCK * 10, 0.5, eta=6800.0, placement=0)
     if not rows:
         return pl.DataFrame()
     b680 = fss.drive_blocks(runs).filter((pl.col("L") == 128) & (pl.col("placement") == 0)
-                                         & (pl.col("Pe_d") == 0.2)).with_columns(
+                                         & pl.col("Pe_d").is_in([0.2, 0.8, 1.6])).with_columns(
         eta=pl.lit(680.0))
     cols = ["eta", "placement", "Pe", "Pe_d", "block", "t_lo", "t_mid", "dV", "mob"]
     b = pl.concat([pl.DataFrame(rows).select(cols), b680.select(cols)])
@@ -210,9 +212,9 @@ def main() -> None:
             print()
         lg = long(runs, v_unit)
         if not lg.is_empty():
-            print("## the same stress over the same t/eta, eta = 680's whole window: placement 0, "
-                  "eta = 6800 over 4e6 (stage 16c, blocks of 2.5e5) against eta = 680 over 4e5 "
-                  "(blocks of 2.5e4); t_end_visc = t_end x 680 / eta")
+            print("## the same t/eta, eta = 680's whole window: placement 0, eta = 6800 over 4e6 "
+                  "(stages 16c, 16d, blocks of 2.5e5) against eta = 680 over 4e5 (blocks of "
+                  "2.5e4); t_end_visc = t_end x 680 / eta")
             print(lg)
             print()
         if not ln.is_empty():
