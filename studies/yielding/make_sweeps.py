@@ -77,7 +77,8 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   = 0.2, 0.8, 1.6, 3.2 (and d = 0.5's named points) beside the control; stage18b_*: Pe d =
   6.4, 12.8 from the same states in 48-site boxes;
 * stage19_aged_high_phi0.9_s<seed>.toml: Pe d = 6.4, 12.8 from the five aged d = 0.5, Phi = 0.9
-  states at L = 128, in 48-site boxes;
+  states at L = 128, in 48-site boxes; stage20_aged_high_d<d>_phi0.9_s<seed>.toml: the same
+  from the aged d = 0.1 (placement 0) and d = 2 (placements 0, 1) states, 2e5 of lattice time;
 * check_paper_rough_stokes_phi0.8_s0.toml: two points of rough_stokes_phi0.8_s0 (d = 0.5,
   Pe d = 0.2, 3.2) with the paper's numerics, to check numerics = "fast" under the drive;
 * fss_rough_stokes_phi<Phi>_L<L>_s<seed>.toml (+ control_fss_...): L = 64, 96 (Lx = 128, the
@@ -637,6 +638,28 @@ def main() -> None:
                   f"stage 15c: d = {d}, placement {s}: Pe d = 0.2, 0.8, 1.6, 3.2, the paper's "
                   "named points and the control from stage 14c's aged state, d = 0.5's windows")
             names.append(n)
+    # stage 20: Pe d = 6.4, 12.8 from the aged d = 0.1 (stage 14c) and d = 2 (stage 14) states
+    # over T_STAGE2_SHORT of lattice time in L_SUB_HIGH-site boxes (control: stage 15c's, 15's)
+    for d, s, start in ((0.1, 0, "stage14c_d0.1_phi0.9_s0_aged.bin"),
+                        (2.0, 0, "stage14_d2.0_phi0.9_s0_aged.bin"),
+                        (2.0, 1, "stage14_d2.0_phi0.9_s1_aged.bin")):
+        b = base(num, "stokes", d=d, seed=s, packing_fraction=0.9, L_sub=L_SUB_HIGH,
+                 **scenes.rough_scene(0.9, s))
+        k = d / 0.5
+        if d < 0.5:  # stage 15c's sampling
+            b.update(t_relax=0, sample_every=SAMPLE_15C)
+        else:  # stage 15's
+            b.update(t_relax=0, sample_every=round(200 * k), overlap_every=round(10000 * k),
+                     snapshot_every=round(50000 * k))
+        n = f"stage20_aged_high_d{d}_phi0.9_s{s}"
+        write(od, n, f"stage20_aged_high_phi0.9/d{d}/s{s}",
+              {"base": b, "points": [{"t_sim": T_STAGE2_SHORT,
+                                      "Pe": [pe_of(x, d) for x in (6.4, 12.8)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 20: d = {d}, placement {s} aged to rest, driven at Pe d = 6.4 and 12.8 for "
+              f"{T_STAGE2_SHORT:.0e} in {L_SUB_HIGH}-site boxes (control: stage 15c's or 15's)")
+        names.append(n)
     # stage 16 (docs/yielding.md, section 8.9): stage 8-10's drives from the three aged d = 0.5
     # states with eta = 6800 (stokes10), beside its own Pe = 0 control
     for s in SEEDS:
