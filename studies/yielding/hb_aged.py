@@ -7,7 +7,8 @@ stokes, eta = 680), against its own Pe = 0 control from the same state:
   and Pe d = 6.4, 12.8 in 48-site boxes (stage 19; control: stage 10's or 12's);
 * Phi = 0.8, d = 0.5, placements 0-2: Pe d = 0.2-3.2 (stage 18) and 6.4, 12.8 (stage 18b,
   control: stage 18's);
-* Phi = 0.9, d = 0.1 and 2 (stages 15c, 15: one or two placements), for the record.
+* Phi = 0.9, d = 0.1 and 2 (stages 15c, 15 and 20 for Pe d = 6.4, 12.8: one or two
+  placements; d = 2 over stage 15's windows, 4x d = 0.5's in lattice time).
 
 Per point, over its window (blocks of creep.BLOCK): ``mob`` = the drive-driven mean droplet
 velocity over Pe (units of V) over the window's second half, and ``alpha`` (mob ~ t^-alpha over
@@ -103,8 +104,12 @@ def collect(runs: Path) -> pl.DataFrame:
         if 0.0 in own:
             rows += sweep_rows(runs / "stage18b_aged_high_phi0.8" / f"s{s}", own[0.0], **lab8)
         for d, fam in ((0.1, "stage15c_aged_phi0.9"), (2.0, "stage15_aged_phi0.9")):
-            rows += sweep_rows(runs / fam / f"d{d}" / f"s{s}", family=f"phi0.9_d{d}", phi=0.9,
-                               placement=s)
+            labd = dict(family=f"phi0.9_d{d}", phi=0.9, placement=s)
+            own = fss.runs_of(runs / fam / f"d{d}" / f"s{s}")
+            rows += sweep_rows(runs / fam / f"d{d}" / f"s{s}", **labd)
+            if 0.0 in own:
+                rows += sweep_rows(runs / "stage20_aged_high_phi0.9" / f"d{d}" / f"s{s}",
+                                   own[0.0], **labd)
     return pl.DataFrame(rows)
 
 
@@ -115,8 +120,10 @@ SOURCES = {
                     ("stage12_aged_fss_phi0.9", "L128/s{s}"), ("stage13_named_phi0.9", "s{s}"),
                     ("stage19_aged_high_phi0.9", "s{s}")],
     "phi0.8_d0.5": [("stage18_aged_phi0.8", "s{s}"), ("stage18b_aged_high_phi0.8", "s{s}")],
-    "phi0.9_d0.1": [("stage15c_aged_phi0.9", "d0.1/s{s}")],
-    "phi0.9_d2.0": [("stage15_aged_phi0.9", "d2.0/s{s}")],
+    "phi0.9_d0.1": [("stage15c_aged_phi0.9", "d0.1/s{s}"),
+                    ("stage20_aged_high_phi0.9", "d0.1/s{s}")],
+    "phi0.9_d2.0": [("stage15_aged_phi0.9", "d2.0/s{s}"),
+                    ("stage20_aged_high_phi0.9", "d2.0/s{s}")],
 }
 
 
