@@ -247,9 +247,9 @@ def plot(p: pl.DataFrame, fits: pl.DataFrame, path: Path) -> None:
     gl = np.logspace(-4, 0.5, 10)
     ax[0].plot(gl, gl, "k:", lw=0.8, label="the solvent alone")
     ax[0].set(xlabel="gamma_w eta R / sigma (6 dV / L, second half of the window)",
-              ylabel="sigma_w R / sigma = 0.1 Pe d",
-              title="filled: flowing (alpha < 1), open: creeping to rest; lines: HB fit per "
-                    "placement")
+              ylabel="sigma_w R / sigma = 0.1 Pe d")
+    ax[0].set_title("filled: flowing (alpha < 1), open: creeping to rest; lines: HB fit per "
+                    "placement", fontsize=8)
     ax[1].axhline(0, color="k", lw=0.5)
     ax[1].set(xlabel="Pe d", ylabel="drive-driven mobility dV / (Pe V), second half")
     for a in ax:
