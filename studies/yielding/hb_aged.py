@@ -127,9 +127,13 @@ SOURCES = {
 }
 
 
+OBS = ["gamma2", "gamma2_vx", "Psi_prime", "Psi_L", "Q_rel"]
+
+
 def gamma2(runs: Path) -> pl.DataFrame:
-    """gamma2 (of |v|) and gamma2_vx of every driven point and control of SOURCES (the first
-    run found for a (family, placement, Pe d); the Pe = 0 controls too)."""
+    """OBS of every driven point and control of SOURCES, from each run's observables (the first
+    run found for a (family, placement, Pe d); the Pe = 0 controls too): gamma2 of |v|, of v_x,
+    the lanes' Psi', Psi_L, and the fluid flux over the smooth empty channel's, Q_rel."""
     rows, seen = [], set()
     for fam, where in SOURCES.items():
         for stage, sub in where:
@@ -141,7 +145,7 @@ def gamma2(runs: Path) -> pl.DataFrame:
                     if key in seen or not f.is_file():
                         continue
                     seen.add(key)
-                    o = pl.read_parquet(f, columns=["gamma2", "gamma2_vx"]).row(0, named=True)
+                    o = pl.read_parquet(f, columns=OBS).row(0, named=True)
                     rows.append(dict(family=fam, placement=s, Pe_d=key[2], **o))
     return pl.DataFrame(rows)
 
@@ -271,8 +275,13 @@ def main() -> None:
         return
     p = per_point(b)
     g2 = gamma2(Path(a.runs))
-    p = p.join(g2, on=["family", "placement", "Pe_d"], how="left")
-    controls = g2.filter(pl.col("Pe_d") == 0.0).drop("Pe_d")
+    controls = g2.filter(pl.col("Pe_d") == 0.0).drop("Pe_d", "Q_rel")
+    # the fluid's flux over the rough empty channel's (0.902 of the smooth one's at L = 128,
+    # section 3.1), the issue's Q/Q0; the control's own flux is not subtracted (Q_rel is relative
+    # to the drive's, undefined at Pe = 0; the aged states at rest push the fluid at a few % of
+    # the smallest drive, section 8.5)
+    p = p.join(g2, on=["family", "placement", "Pe_d"], how="left").with_columns(
+        Q_rough=pl.col("Q_rel") / 0.902)
     fits = pl.DataFrame([dict(family=f, placement="all", **fit(g)) for (f,), g in
                          p.group_by(["family"], maintain_order=True)], infer_schema_length=None)
     each = pl.DataFrame([dict(family=f, placement=str(s), **fit(g)) for (f, s), g in
@@ -299,7 +308,7 @@ def main() -> None:
         print(each.drop([c for c in each.columns if c.endswith("_err") or c == "boot"]))
         print("\n## per family over the placements with an HB fit: mean +- standard error")
         print(spread)
-        print("\n## gamma2 of the Pe = 0 controls (the aged states at rest)")
+        print("\n## the Pe = 0 controls (the aged states at rest): gamma2, lanes")
         print(controls)
 
 
