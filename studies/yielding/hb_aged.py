@@ -232,7 +232,7 @@ def over_placements(each: pl.DataFrame) -> pl.DataFrame:
 
 def plot(p: pl.DataFrame, fits: pl.DataFrame, path: Path) -> None:
     fams = p["family"].unique(maintain_order=True).to_list()
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.3))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
     for i, fam in enumerate(fams):
         g = p.filter(pl.col("family") == fam)
         c = f"C{i}"
@@ -241,6 +241,10 @@ def plot(p: pl.DataFrame, fits: pl.DataFrame, path: Path) -> None:
             ax[0].loglog(h["gamma"].clip(1e-6), h["sigma"], "o", color=c, fillstyle=fill,
                          ms=4, label=fam if flowing else None)
         ax[1].semilogx(g["Pe_d"], g["mob"], "o", color=c, ms=4, label=fam)
+        for flowing, fill in ((True, "full"), (False, "none")):
+            h = g.filter(pl.col("flowing") == flowing)
+            ax[2].semilogy(h["Q_rough"], h["sigma"], "o", color=c, fillstyle=fill, ms=4,
+                           label=fam if flowing else None)
         f = fits.filter(pl.col("family") == fam)
         if f.height and "n" in f.columns:
             for r in f.iter_rows(named=True):
@@ -256,6 +260,9 @@ def plot(p: pl.DataFrame, fits: pl.DataFrame, path: Path) -> None:
                     "placement", fontsize=8)
     ax[1].axhline(0, color="k", lw=0.5)
     ax[1].set(xlabel="Pe d", ylabel="drive-driven mobility dV / (Pe V), second half")
+    ax[2].set(xlabel="Q / Q0 (the fluid's flux over the rough empty channel's)",
+              ylabel="sigma_w R / sigma", xlim=(-0.1, 1.0))
+    ax[2].axvline(0, color="k", lw=0.5)
     for a in ax:
         a.legend(fontsize=7)
     fig.suptitle("aged packings at L = 128, rough walls, stokes eta = 680", fontsize=9)
