@@ -217,15 +217,17 @@ def fit(p: pl.DataFrame, seed: int = 0) -> dict:
 
 
 def over_placements(each: pl.DataFrame) -> pl.DataFrame:
-    """Mean +- standard error over the placements of each family's per-placement fits."""
+    """Mean +- standard error and median over the placements of each family's per-placement
+    fits (the alpha = 1 threshold's median over all placements is the family row's)."""
     rows = []
     for (f,), g in each.group_by(["family"], maintain_order=True):
         g = g.filter(pl.col("n").is_not_null()) if "n" in g.columns else g.clear()
         row: dict = dict(family=f, fitted=g.height)
-        for k in ("sigma_y", "n", "K", "rms_log", "sigma_y_alpha"):
+        for k in ("sigma_y", "n", "K", "rms_log"):
             v = g[k].drop_nulls().drop_nans().to_numpy() if g.height else np.array([])
             row[k] = float(v.mean()) if len(v) else math.nan
             row[f"{k}_se"] = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan
+            row[f"{k}_median"] = float(np.median(v)) if len(v) else math.nan
         rows.append(row)
     return pl.DataFrame(rows)
 
