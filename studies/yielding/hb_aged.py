@@ -46,7 +46,7 @@ import numpy as np
 import polars as pl
 import rustdrops
 from analyse import markdown
-from creep import BLOCK, blocks, local_exponent
+from creep import BLOCK, blocks, local_exponent, velocity
 from flow_curves import hb_fit, power_law
 
 HERE = Path(__file__).parent
@@ -147,6 +147,26 @@ def gamma2(runs: Path) -> pl.DataFrame:
                     seen.add(key)
                     o = pl.read_parquet(f, columns=OBS).row(0, named=True)
                     rows.append(dict(family=fam, placement=s, Pe_d=key[2], **o))
+    return pl.DataFrame(rows)
+
+
+def rest08(runs: Path) -> pl.DataFrame:
+    """The aged Phi = 0.8 states (stage 17, Pe = 0): mean mobile V_par (units of V) over the
+    last 5e5 of the aging, its largest block of 5e4, and at_rest (|V_par| < fss.STUCK), as
+    fss.rest does for Phi = 0.9."""
+    rows = []
+    for s in (0, 1, 2):
+        r = fss.runs_of(runs / "stage17_age_phi0.8" / f"s{s}").get(0.0)
+        if r is None or not (r / "final_state.bin").is_file():
+            continue
+        t, v = velocity(r)
+        late = t >= t[-1] - fss.REST
+        blk = [float(v[late & (t >= lo) & (t < lo + 5e4)].mean())
+               for lo in np.arange(t[-1] - fss.REST, t[-1], 5e4)]
+        vm = float(v[late].mean())
+        rows.append(dict(placement=s, age_end=fss.RELAX + float(t[-1]), V_last_5e5=vm,
+                         max_abs_block=float(np.nanmax(np.abs(blk))),
+                         at_rest=abs(vm) < fss.STUCK))
     return pl.DataFrame(rows)
 
 
@@ -317,6 +337,9 @@ def main() -> None:
         print(each.drop([c for c in each.columns if c.endswith("_err") or c == "boot"]))
         print("\n## per family over the placements with an HB fit: mean +- standard error")
         print(spread)
+        print("\n## the aged Phi = 0.8 states: the last 5e5 at Pe = 0 (V_par in units of V; "
+              f"at_rest: |V_par| < {fss.STUCK:g})")
+        print(rest08(Path(a.runs)))
         print("\n## the Pe = 0 controls (the aged states at rest): gamma2, lanes")
         print(controls)
 
