@@ -46,7 +46,10 @@ Per clock:
         --yield-observable alpha --yield-threshold 1 --select clock=lattice \\
         --select at_rest=true --out /tmp/pd_d
 
-Reads finished runs and the parts/ of runs still going.
+Reads finished runs and the parts/ of runs still going. What the runs on this checkout do not
+cover is taken from the tables written before (kept.py): the blocks from dscale.parquet, and the
+aged states, the young state and the named points' tables from dscale.md (to its 4 decimals),
+so that a placement added on a fresh checkout joins the earlier ones.
 """
 
 from __future__ import annotations
@@ -69,6 +72,7 @@ from aging import finish
 from analyse import markdown
 from creep import BLOCK, velocity
 from fss import runs_of
+from kept import md_table, merge
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
@@ -81,6 +85,12 @@ CLOCKS = ("lattice", "interface")
 AGING = {0.1: ("stage14_age_phi0.9", "stage14c_age_phi0.9"), 2.0: ("stage14_age_phi0.9",)}
 DRIVEN = {0.1: "stage15c_aged_phi0.9", 2.0: "stage15_aged_phi0.9"}
 YOUNG = ("stage14_age_phi0.9", "stage15_aged_phi0.9")  # d = 0.1 from its 9e5 state
+# dscale.md's tables that kept.md_table reads back: (heading, table, keys)
+REST_HEAD = "## the aged states"
+YOUNG_HEAD = "## d = 0.1 from its young state"
+NAMED_HEADS = {"obs": ("## the paper's d = 0.1 points", ["state", "placement", "Pe"]),
+               "shapes": ("## their plug", ["state", "profile", "Pe", "placement"]),
+               "inter": ("## their advance", ["state", "block", "Pe", "placement"])}
 
 
 def k_of(d: float, clock: str) -> float:
@@ -125,9 +135,13 @@ def rest(runs: Path, clock: str, aging: dict = AGING) -> pl.DataFrame:
             late = t >= t[-1] - fss.REST * k
             rows.append(dict(d=d, placement=s, age_end=float(t[-1]) / k,
                              V_last=float(v[late].mean()) / k))
-    r05 = fss.rest(runs).filter((pl.col("L") == 128) & pl.col("placement").is_in(PLACEMENTS))
-    rows += [dict(d=0.5, placement=r["placement"], age_end=r["age_end"], V_last=r["V_last_5e5"])
-             for r in r05.iter_rows(named=True)]
+    r05 = fss.rest(runs)
+    if not r05.is_empty():
+        rows += [dict(d=0.5, placement=r["placement"], age_end=r["age_end"],
+                      V_last=r["V_last_5e5"]) for r in r05.filter(
+            (pl.col("L") == 128) & pl.col("placement").is_in(PLACEMENTS)).iter_rows(named=True)]
+    if not rows:
+        return pl.DataFrame()
     return pl.DataFrame(rows).with_columns(
         clock=pl.lit(clock), at_rest=pl.col("V_last").abs() < fss.STUCK).sort(["d", "placement"])
 
@@ -142,11 +156,13 @@ def drive_blocks(runs: Path, clock: str, driven: dict = DRIVEN) -> pl.DataFrame:
     rows = [{**r, "win": window(r["Pe_d"]) * r["block"] / BLOCK} for r in rows]
     cols = ["d", "placement", "Pe", "Pe_d", "block", "win", "t_lo", "t_mid", "dV", "mob"]
     parts = [pl.DataFrame(rows).select(cols)] if rows else []
-    if driven is DRIVEN:
-        b05 = fss.drive_blocks(runs).filter((pl.col("L") == 128)
-                                            & pl.col("placement").is_in(PLACEMENTS))
+    b05 = fss.drive_blocks(runs) if driven is DRIVEN else pl.DataFrame()
+    if not b05.is_empty():
+        b05 = b05.filter((pl.col("L") == 128) & pl.col("placement").is_in(PLACEMENTS))
         parts.append(b05.with_columns(d=pl.lit(0.5), win=pl.col("Pe_d").map_elements(
             window, return_dtype=pl.Float64)).select(cols))
+    if not parts:
+        return pl.DataFrame()
     b = pl.concat(parts)
     return b.filter(pl.col("t_lo") + pl.col("block") <= pl.col("win") + 1.0).sort(
         ["d", "placement", "Pe_d", "t_lo"]).with_columns(clock=pl.lit(clock))
@@ -216,20 +232,43 @@ def plot(s: pl.DataFrame, per: pl.DataFrame, path: Path) -> None:
     finish(fig, ax, "the aged protocol against d: rough walls, Phi = 0.9, stokes, L = 128", path)
 
 
+def intkeys(t: pl.DataFrame) -> pl.DataFrame:
+    """Placements (and counts) read back from a .md as floats, as integers again."""
+    return t.with_columns(*[pl.col(c).cast(pl.Int64) for c in ("placement", "n_blocks",
+                                                                "droplets_advancing")
+                            if c in t.columns])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
     ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
+    ap.add_argument("--kept", default=str(HERE / "results" / "fixed"),
+                    help="the tables written before (dscale.parquet, dscale.md), for what the "
+                    "runs here do not cover")
     a = ap.parse_args()
     runs = Path(a.runs)
     out = Path(a.out)
+    kdir = Path(a.kept)
+    # read before anything is written (--kept may be --out)
+    kb = (pl.read_parquet(kdir / "dscale.parquet") if (kdir / "dscale.parquet").is_file()
+          else None)
+    kmd = kdir / "dscale.md"
+    krest = md_table(kmd, REST_HEAD)
+    kyoung = [md_table(kmd, YOUNG_HEAD, i) for i in (0, 1)]
+    knamed = {k: md_table(kmd, h) for k, (h, _) in NAMED_HEADS.items()}
     out.mkdir(parents=True, exist_ok=True)
     v = fss.v_units(runs)[128]
     v_unit = {d: v for d in DS}
     bs, ss, pers, aggs, rss = [], [], [], [], []
     for clock in CLOCKS:
         b = drive_blocks(runs, clock)
-        rs = rest(runs, clock)
+        if kb is not None:
+            b = merge(b, kb.filter(pl.col("clock") == clock), ["d", "placement", "Pe_d"]).sort(
+                ["d", "placement", "Pe_d", "t_lo"])
+        rs = merge(rest(runs, clock), krest.filter(pl.col("clock") == clock) if
+                   not krest.is_empty() else krest, ["d", "placement"])
+        rs = rs.with_columns(pl.col("placement").cast(pl.Int64)).sort(["d", "placement"])
         s = fss.summary(b, v_unit, key="d").with_columns(clock=pl.lit(clock))
         per, agg = fss.thresholds(s.filter(pl.col("Pe_d").is_in(COMMON)), rs, key="d")
         bs.append(b)
@@ -246,11 +285,16 @@ def main() -> None:
         V_drive=pl.col("mob_last") * pl.col("Pe_d") / pl.col("d"),
         gamma2=pl.lit(math.nan)).write_parquet(out / "dscale_points.parquet")
     # d = 0.1 driven from its 9e5 state (interface clock: its windows are 8e4)
-    young_rs = rest(runs, "interface", {0.1: YOUNG[:1]}).filter(pl.col("d") == 0.1)
+    young_rs = rest(runs, "interface", {0.1: YOUNG[:1]})
+    young_rs = young_rs.filter(pl.col("d") == 0.1) if not young_rs.is_empty() else young_rs
     yb = drive_blocks(runs, "interface", {0.1: YOUNG[1]})
     young = fss.summary(yb, v_unit, key="d") if not yb.is_empty() else pl.DataFrame()
-    obs, shapes, inter = named(runs, {r["placement"]: r["Pe_star_d"] for r in per.filter(
+    young_rs = intkeys(merge(young_rs, kyoung[0], ["d", "placement"]))
+    young = intkeys(merge(young, kyoung[1], ["d", "placement", "Pe_d"]))
+    got = named(runs, {r["placement"]: r["Pe_star_d"] for r in per.filter(
         (pl.col("d") == 0.1) & (pl.col("clock") == "lattice")).iter_rows(named=True)})
+    obs, shapes, inter = (intkeys(merge(x, knamed[k], NAMED_HEADS[k][1]))
+                          for x, k in zip(got, ("obs", "shapes", "inter"), strict=True))
     with markdown():
         print("## the aged states: the last 5e5 k at Pe = 0 (k = d / 0.5 on the interface "
               "clock, 1 on the lattice clock), V_par in units of V k; at_rest: |V_par| < "

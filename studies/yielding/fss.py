@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import tomllib
 from pathlib import Path
 
 import matplotlib
@@ -79,10 +80,17 @@ def runs_of(root: Path) -> dict[float, Path]:
 
 
 def v_units(runs: Path) -> dict[int, float]:
-    """The velocity unit V = M eps / L at each L (M, eps from a stage-8 run: the same at all L)."""
-    cfg = rustdrops.Config.load(next(runs.glob(
-        "stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml")))
-    return {L: cfg.M * cfg.eps / L for L in LS}
+    """The velocity unit V = M eps / L at each L (M, eps from a stage-8 run: the same at all L;
+    on a checkout without that run, from stage 8's sweep file, the defaults where it sets none)."""
+    f = next(runs.glob("stage8_aged_phi0.9/s0/d=*/Pe=*/seed=*/t_sim=*/config.toml"), None)
+    if f is not None:
+        cfg = rustdrops.Config.load(f)
+        m, eps = cfg.M, cfg.eps
+    else:
+        base = tomllib.loads((HERE / "stage8_aged_phi0.9_s0.toml").read_text())["base"]
+        dflt = rustdrops.Config()
+        m, eps = base.get("M", dflt.M), base.get("eps", dflt.eps)
+    return {L: m * eps / L for L in LS}
 
 
 @functools.cache  # dscale.py and eta.py read it once per clock
@@ -105,6 +113,8 @@ def rest(runs: Path) -> pl.DataFrame:
     if not h.is_empty():
         rows += [dict(L=128, placement=r["placement"], age=r["age"], V=r["V"])
                  for r in h.iter_rows(named=True)]
+    if not rows:  # a checkout without stage 11's and the aging runs
+        return pl.DataFrame()
     b = pl.DataFrame(rows)
     late = b.filter(pl.col("age") >= pl.col("age").max().over(["L", "placement"]) - REST + 5e4)
     return late.group_by(["L", "placement"]).agg(
@@ -152,6 +162,8 @@ def drive_blocks(runs: Path, clock: str = "flow") -> pl.DataFrame:
     if not b128.is_empty():
         rows += [dict(L=128, placement=r.pop("placement"), Pe=r.pop("Pe"), Pe_d=r.pop("Pe_d"),
                       block=BLOCK, **r) for r in b128.iter_rows(named=True)]
+    if not rows:  # a checkout without stages 8-12's runs
+        return pl.DataFrame()
     b = pl.DataFrame(rows)
     k = pl.col("L").cast(pl.Float64).replace_strict({L: scale(L, clock) for L in LS})
     win = pl.col("Pe_d").replace_strict(SHORT, default=WINDOW, return_dtype=pl.Float64) * k

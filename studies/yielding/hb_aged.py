@@ -29,6 +29,10 @@ their median) for comparison. ``rms_log``: the fit's rms residual in ln sigma.
         # the gamma2 = 1 boundary of the aged packings (and alpha = 1) per family
 
 Reads finished points only (a point whose blocks do not reach its window's end is left out).
+What the runs on this checkout do not cover is taken from the tables written before (kept.py):
+the per-point rows from hb_aged.parquet, and the controls and the aged Phi = 0.8 states from
+hb_aged.md (to its 4 decimals), so that a placement added on a fresh checkout joins the earlier
+ones.
 """
 
 from __future__ import annotations
@@ -48,10 +52,14 @@ import rustdrops
 from analyse import markdown
 from creep import BLOCK, blocks, local_exponent, velocity
 from flow_curves import hb_fit, power_law
+from kept import md_table, merge
 
 HERE = Path(__file__).parent
 DOCS = HERE.parent.parent / "docs" / "figures"
 N_BOOT = 400
+PKEYS = ["family", "placement", "Pe_d"]
+REST08_HEAD = "## the aged Phi = 0.8 states"
+CONTROLS_HEAD = "## the Pe = 0 controls"
 
 
 def point_rows(point: Path, control: Path, **label: object) -> list[dict]:
@@ -297,20 +305,40 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runs", default=str(HERE / "runs"))
     ap.add_argument("--out", default=str(HERE / "results" / "fixed"))
+    ap.add_argument("--kept", default=str(HERE / "results" / "fixed"),
+                    help="the tables written before (hb_aged.parquet, hb_aged.md), for what the "
+                    "runs here do not cover")
     a = ap.parse_args()
+    kdir = Path(a.kept)
+    # read before anything is written (--kept may be --out)
+    kp = (pl.read_parquet(kdir / "hb_aged.parquet") if (kdir / "hb_aged.parquet").is_file()
+          else None)
+    kctrl = md_table(kdir / "hb_aged.md", CONTROLS_HEAD)
+    krest = md_table(kdir / "hb_aged.md", REST08_HEAD)
     b = collect(Path(a.runs))
-    if b.is_empty():
-        print(f"no driven aged runs under {a.runs}")
+    p = pl.DataFrame()
+    controls = pl.DataFrame()
+    if not b.is_empty():
+        p = per_point(b)
+        g2 = gamma2(Path(a.runs))
+        controls = g2.filter(pl.col("Pe_d") == 0.0).drop("Pe_d", "Q_rel")
+        # the fluid's flux over the rough empty channel's (0.902 of the smooth one's at L = 128,
+        # section 3.1), the issue's Q/Q0; the control's own flux is not subtracted (Q_rel is
+        # relative to the drive's, undefined at Pe = 0; the aged states at rest push the fluid
+        # at a few % of the smallest drive, section 8.5)
+        p = p.join(g2, on=PKEYS, how="left").with_columns(Q_rough=pl.col("Q_rel") / 0.902)
+    p = merge(p, kp, PKEYS).sort(["family", "placement", "Pe_d"])
+    if p.is_empty():
+        print(f"no driven aged runs under {a.runs}, and no {kdir / 'hb_aged.parquet'}")
         return
-    p = per_point(b)
-    g2 = gamma2(Path(a.runs))
-    controls = g2.filter(pl.col("Pe_d") == 0.0).drop("Pe_d", "Q_rel")
-    # the fluid's flux over the rough empty channel's (0.902 of the smooth one's at L = 128,
-    # section 3.1), the issue's Q/Q0; the control's own flux is not subtracted (Q_rel is relative
-    # to the drive's, undefined at Pe = 0; the aged states at rest push the fluid at a few % of
-    # the smallest drive, section 8.5)
-    p = p.join(g2, on=["family", "placement", "Pe_d"], how="left").with_columns(
-        Q_rough=pl.col("Q_rel") / 0.902)
+    order = {f: i for i, f in enumerate(SOURCES)}
+    controls = merge(controls, kctrl, ["family", "placement"]).with_columns(
+        pl.col("placement").cast(pl.Int64))
+    controls = controls.sort(pl.col("family").replace_strict(order, default=len(order)),
+                             "placement")
+    r08 = merge(rest08(Path(a.runs)), krest, ["placement"])
+    if not r08.is_empty():
+        r08 = r08.with_columns(pl.col("placement").cast(pl.Int64)).sort("placement")
     fits = pl.DataFrame([dict(family=f, placement="all", **fit(g)) for (f,), g in
                          p.group_by(["family"], maintain_order=True)], infer_schema_length=None)
     each = pl.DataFrame([dict(family=f, placement=str(s), **fit(g)) for (f, s), g in
@@ -337,10 +365,10 @@ def main() -> None:
         print(each.drop([c for c in each.columns if c.endswith("_err") or c == "boot"]))
         print("\n## per family over the placements with an HB fit: mean +- standard error")
         print(spread)
-        print("\n## the aged Phi = 0.8 states: the last 5e5 at Pe = 0 (V_par in units of V; "
+        print("\n" + REST08_HEAD + ": the last 5e5 at Pe = 0 (V_par in units of V; "
               f"at_rest: |V_par| < {fss.STUCK:g})")
-        print(rest08(Path(a.runs)))
-        print("\n## the Pe = 0 controls (the aged states at rest): gamma2, lanes")
+        print(r08)
+        print("\n" + CONTROLS_HEAD + " (the aged states at rest): gamma2, lanes")
         print(controls)
 
 
