@@ -72,7 +72,9 @@ stokes10 = flow "stokes" at eta = 6800; Phi = packing_fraction 0.67, 0.8, 0.9):
   0.05, 0.1 (eta = 680's yield stresses), into stage 16's --out; stage16c_*: placement 0 at
   Pe d = 0.02 and its control for 4e6 (eta = 680's 4e5 on the t/eta clock); stage16d_*: the
   same at Pe d = 0.05, 0.1, into stage 16c's --out; stage16e_*: stages 16c, 16d's window on
-  placements 1, 2 at Pe d = 0.05, 0.1 beside their own control;
+  placements 1 (Pe d = 0.05, 0.1) and 2 (0.16, 0.32) beside their own control;
+* stage22_aged_dry_phi0.9_s<seed>.toml: the dry model (flow = "imposed") from the three aged
+  d = 0.5 states at Pe d = 0.05, 0.2, 0.8, 3.2 beside its control;
 * stage17_age_phi0.8_s<seed>.toml, stage18_aged_phi0.8_s<seed>.toml: the aged protocol at Phi =
   0.8 (stages 11, 12 at L = 128): relaxed 5e5, aged at Pe = 0 to 4.5e6 after placing, then Pe d
   = 0.2, 0.8, 1.6, 3.2 (and d = 0.5's named points) beside the control; stage18b_*: Pe d =
@@ -716,21 +718,39 @@ def main() -> None:
           f"stage 16d: placement 0 aged, driven with eta = 6800 at Pe d = 0.05, 0.1 for "
           f"{T_STAGE16C:.0e}, into stage 16c's --out (its control)")
     names.append(n)
-    # stage 16e: stages 16c and 16d's window on placements 1, 2 at the two stresses that
-    # bracket placement 0's yield stress (0.05 rests, 0.1 flows), beside their own control: a
-    # spread over placements for eta = 6800, as eta = 680's
-    for s in (1, 2):
+    # stage 16e: stages 16c and 16d's window on placements 1, 2, at the two stresses that
+    # bracket each placement's eta = 680 threshold over 4e5 (placement 1: 0.02 < sigma_y <=
+    # 0.08, as placement 0's, so 0.05 and 0.1, which bracket placement 0's at eta = 6800;
+    # placement 2: 0.16 < sigma_y <= 0.32), beside their own control: a spread over placements
+    # for eta = 6800, as eta = 680's
+    for s, sig in ((1, (0.05, 0.1)), (2, (0.16, 0.32))):
         b, start = aged(s)
         b = {**b, **MODELS["stokes10"], "L_sub": 32, "sample_every": 1000,
              "overlap_every": 100000, "snapshot_every": 500000}
         n = f"stage16e_aged_stokes10_phi0.9_s{s}"
         write(od, n, f"stage16e_aged_stokes10_phi0.9/s{s}",
               {"base": b, "points": [{"t_sim": T_STAGE16C,
-                                      "Pe": [0.0] + [pe_of(x, 0.5) for x in (0.05, 0.1)]}],
+                                      "Pe": [0.0] + [pe_of(x, 0.5) for x in sig]}],
                "sweep": {"layout": LAYOUT, "keep_final_state": True,
                          "start_from": f"studies/yielding/runs/_kept/{start}"}},
-              f"stage 16e: placement {s} aged, driven with eta = 6800 at Pe d = 0.05, 0.1 beside "
-              f"its control for {T_STAGE16C:.0e} (stages 16c, 16d on placement 0)")
+              f"stage 16e: placement {s} aged, driven with eta = 6800 at Pe d = "
+              f"{sig[0]:g}, {sig[1]:g} beside its control for {T_STAGE16C:.0e} (stages 16c, "
+              "16d on placement 0)")
+        names.append(n)
+    # stage 22: the dry model (the paper's, flow = "imposed") on the same rough scenes, from the
+    # three aged d = 0.5 states of stage 8, at Pe d = 0.05, 0.2, 0.8, 3.2 and Pe = 0 for
+    # T_STAGE2_SHORT: section 9.1a's symmetry measured on the scenes of columns (b), (c)
+    for s in SEEDS:
+        b, start = aged(s)
+        n = f"stage22_aged_dry_phi0.9_s{s}"
+        write(od, n, f"stage22_aged_dry_phi0.9/s{s}",
+              {"base": {**b, **MODELS["dry"]},
+               "points": [{"t_sim": T_STAGE2_SHORT,
+                           "Pe": [0.0] + [pe_of(x, 0.5) for x in (0.05, 0.2, 0.8, 3.2)]}],
+               "sweep": {"layout": LAYOUT, "keep_final_state": True,
+                         "start_from": f"studies/yielding/runs/_kept/{start}"}},
+              f"stage 22: the dry model (flow = imposed) from placement {s}'s aged state at "
+              f"Pe d = 0.05, 0.2, 0.8, 3.2 beside its control for {T_STAGE2_SHORT:.0e}")
         names.append(n)
     # stages 17 and 18: the aged protocol at Phi = 0.8 (L = 128, d = 0.5, placements 0-2), as
     # stages 11 and 12: relaxed T_RELAX2 and aged at Pe = 0 to 4.5e6 after placing, then Pe d =
