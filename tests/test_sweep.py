@@ -9,6 +9,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -425,6 +426,23 @@ def test_phase_diagram_cli_on_synthetic_sweep(tmp_path: Path,
     t2 = pl.read_parquet(table.parent / "phase_boundaries.parquet")
     assert np.allclose(t2.filter(pl.col("boundary") == "yield")["Pe_d"].to_numpy(), 0.4,
                        rtol=0.02)
+
+
+def test_phase_diagram_without_a_crossing_says_so(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    # every run flows and none is string-like: no boundary, said per d, and the figures are
+    # written without a warning (the Pe* plot has nothing to label)
+    rows = [{"d": 0.5, "Pe": pe, "seed": s, "V_par": 0.6 * pe, "gamma2": -0.5}
+            for pe in (0.1, 0.4, 1.6, 6.4) for s in (0, 1, 2)]
+    table = tmp_path / "points.parquet"
+    pl.DataFrame(rows).write_parquet(table)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert main(["phase-diagram", str(table), "--bootstrap", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "no crossing: V_par above 0.0025 at all 12 Pe" in out
+    assert "no crossing: gamma2 below 1 at all 12 Pe" in out
+    assert (tmp_path / "Pe_star.png").stat().st_size > 1000
 
 
 def test_slurm_section_builds_a_job_script() -> None:

@@ -332,7 +332,8 @@ def plot_pe_star(res: dict[str, Any], path: Path) -> None:
     ax.set_yscale("log")
     ax.set_xlabel("d")
     ax.set_ylabel("Pe*")
-    ax.legend(fontsize=6)
+    if ax.get_legend_handles_labels()[0]:  # nothing to label where no boundary was found
+        ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -144,8 +144,8 @@ def long(b6800: pl.DataFrame, flow: pl.DataFrame, v_unit: dict, old: pl.DataFram
     if not parts:
         return pl.DataFrame()
     # fss.summary's nonlinear needs Pe d = 0.2 on both sides: not run here
-    s = fss.summary(pl.concat(parts), v_unit, key="eta").drop(
-        "alpha_last_quarter", "nonlinear").with_columns(source=pl.lit("blocks"))
+    s = fss.summary(pl.concat(parts), v_unit, key="eta").drop("nonlinear").with_columns(
+        source=pl.lit("blocks"))
     if not old.is_empty() and "placement" not in old.columns:
         old = old.with_columns(placement=pl.lit(0))
     s = merge(s, old.with_columns(source=pl.lit("eta.md")) if not old.is_empty() else old,
