@@ -40,7 +40,8 @@ Per clock:
   (plug.py's fold against the control over the same window) and the intermittency of the
   advance (stickslip.py's blocks of 1e4 and 2e3).
 
-    python studies/yielding/dscale.py > studies/yielding/results/fixed/dscale.md
+    python studies/yielding/dscale.py > /tmp/dscale.md && \\
+        mv /tmp/dscale.md studies/yielding/results/fixed/dscale.md  # (it reads the old one)
         # + results/fixed/dscale.parquet, dscale_points.parquet, docs/figures/yielding_d.png
     rustdrops phase-diagram studies/yielding/results/fixed/dscale_points.parquet \\
         --yield-observable alpha --yield-threshold 1 --select clock=lattice \\

@@ -29,7 +29,8 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
 * ``lanes``: each run's own Psi' and Psi_L over its second half (its observables), per (eta,
   Pe d), mean +- standard error over the placements.
 
-    python studies/yielding/eta.py > studies/yielding/results/fixed/eta.md
+    python studies/yielding/eta.py > /tmp/eta.md && \\
+        mv /tmp/eta.md studies/yielding/results/fixed/eta.md  # (it reads the old one)
         # + results/fixed/eta.parquet (the blocks), eta_long.parquet (the long blocks at eta =
         #   6800), eta_long_points.parquet (one row per long point), docs/figures/yielding_eta.png
     rustdrops phase-diagram studies/yielding/results/fixed/eta_long_points.parquet \

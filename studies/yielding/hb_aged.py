@@ -22,7 +22,8 @@ flowing points (alpha < 1) of a family, its errors from a bootstrap over placeme
 the power law (sigma_y = 0), and the alpha = 1 threshold's sigma_y (fss.crossing per placement,
 their median) for comparison. ``rms_log``: the fit's rms residual in ln sigma.
 
-    python studies/yielding/hb_aged.py > studies/yielding/results/fixed/hb_aged.md
+    python studies/yielding/hb_aged.py > /tmp/hb_aged.md && \\
+        mv /tmp/hb_aged.md studies/yielding/results/fixed/hb_aged.md  # (it reads the old one)
         # + results/fixed/hb_aged{,_points}.parquet, hb_aged_fits.csv, figures/yielding_hb.png
     rustdrops phase-diagram studies/yielding/results/fixed/hb_aged_points.parquet \
         --yield-observable alpha --yield-threshold 1 --select family=phi0.9_d0.5 --out /tmp/pd_hb

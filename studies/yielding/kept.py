@@ -32,6 +32,8 @@ def merge(new: pl.DataFrame, old: pl.DataFrame | None, keys: list[str]) -> pl.Da
 
 def _value(s: str) -> object:
     s = s.strip()
+    if s == "null":
+        return None
     if s in ("true", "false"):
         return s == "true"
     try:
@@ -43,6 +45,9 @@ def _value(s: str) -> object:
 def md_table(path: Path, heading: str, nth: int = 0) -> pl.DataFrame:
     if not path.is_file():
         return pl.DataFrame()
+    if path.stat().st_size == 0:  # `script.py > that.md` empties it before the script reads it
+        raise SystemExit(f"{path} is empty: write the new tables elsewhere and move them, "
+                         f"e.g. > /tmp/new.md && mv /tmp/new.md {path}")
     lines = path.read_text().splitlines()
     start = next((i for i, ln in enumerate(lines) if ln.startswith(heading)), None)
     if start is None:
