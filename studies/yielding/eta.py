@@ -21,8 +21,9 @@ windows) and the viscous time t / eta (eta = 6800's window of 4e5 against eta = 
   equation holds no eta, so an arrested state at a given stress is the same at every eta; the
   creep towards it is what eta sets;
 * ``long``: stages 16c and 16d (placement 0 at sigma_w = 0.02, 0.05, 0.1 sigma/R) and 16e
-  (placements 1, 2 at 0.05, 0.1) for 4e6 at eta = 6800 (blocks of 2.5e5) against eta = 680's
-  Pe d = 0.2, 0.8, 1.6 (sigma_w = 0.02, 0.08, 0.16) over 4e5 (blocks of 2.5e4): the same t/eta,
+  (placement 1 at 0.05, 0.1; placement 2 at 0.16, 0.32) for 4e6 at eta = 6800 (blocks of
+  2.5e5) against eta = 680's Pe d = 0.2, 0.8, 1.6 (sigma_w = 0.02, 0.08, 0.16) over 4e5
+  (blocks of 2.5e4): the same t/eta,
   and the stresses that bracket eta = 680's thresholds (alpha = 1 between 0.02 and 0.19);
   finished points only; per (eta, placement) the wall stress where alpha falls through 1
   (fss.crossing, log-linear between the bracketing stresses), and over the placements;
